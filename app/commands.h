@@ -1,0 +1,43 @@
+// The subcommands of the `pliant` program. Each returns the process exit code:
+// 0 success, 1 comparison over tolerance, 2 bad input (scene, flag, file), 3 simulation failure.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace pliant::app {
+
+constexpr int kExitOk = 0;
+constexpr int kExitMismatch = 1;
+constexpr int kExitBadInput = 2;
+constexpr int kExitSimulationFailure = 3;
+
+struct RunOptions {
+  std::string scene;
+  long long steps = -1;      // -1: not given
+  double until = -1.0;       // s; -1: not given
+  double dt = -1.0;          // s; -1: the scene's
+  std::vector<std::string> sets;  // "path.field=value"
+  bool realtime = false;
+  bool timers = false;
+  std::string dump_state;
+  long long dump_every = 0;  // 0: the last step only
+  bool quiet = false;
+};
+int Run(const RunOptions& options);
+
+struct CompareOptions {
+  std::string reference, current;
+  double tol = 1e-9;
+};
+int CompareState(const CompareOptions& options);
+
+struct ComponentsOptions {
+  std::string name;  // empty: list all
+  bool json = false;
+  bool markdown = false;
+  std::vector<std::string> plugins;  // extra plugins to load
+};
+int Components(const ComponentsOptions& options);
+
+}  // namespace pliant::app

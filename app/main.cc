@@ -1,0 +1,71 @@
+// pliant: the headless runner and tools.
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+
+#include "commands.h"
+#include "pliant/core/error.h"
+
+int main(int argc, char** argv) {
+  using namespace pliant::app;
+  CLI::App app{"Pliant: FEM simulation and control of soft objects with robot hands"};
+  app.require_subcommand(1);
+
+  RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Run a scene headless");
+  run_cmd->add_option("scene", run.scene, "Scene XML file")->required();
+  auto* steps = run_cmd->add_option("--steps", run.steps, "Number of steps")
+                    ->check(CLI::NonNegativeNumber);
+  run_cmd->add_option("--until", run.until, "Run until this simulated time (s)")
+      ->check(CLI::NonNegativeNumber)
+      ->excludes(steps);
+  run_cmd->add_option("--dt", run.dt, "Override the root time step (s)")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--set", run.sets, "Set a field before init: path.field=value (repeatable)");
+  run_cmd->add_flag("--realtime", run.realtime, "Pace steps to wall-clock time");
+  run_cmd->add_flag("--timers", run.timers, "Print time per phase and per component at the end");
+  run_cmd->add_option("--dump-state", run.dump_state,
+                      "Write positions of every state container (.json or .csv)");
+  run_cmd->add_option("--dump-every", run.dump_every,
+                      "With --dump-state: a frame every K steps (and the last); 0: last only")
+      ->check(CLI::NonNegativeNumber);
+  run_cmd->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
+
+  CompareOptions compare;
+  auto* cmp_cmd = app.add_subcommand("compare-state", "Compare two state dumps");
+  cmp_cmd->add_option("reference", compare.reference, "Reference dump")->required();
+  cmp_cmd->add_option("current", compare.current, "Current dump")->required();
+  cmp_cmd->add_option("--tol", compare.tol, "Largest allowed |difference| per coordinate")
+      ->check(CLI::NonNegativeNumber);
+
+  ComponentsOptions components;
+  auto* comp_cmd = app.add_subcommand(
+      "components", "List registered components (every plugin found is loaded), or show one");
+  comp_cmd->add_option("name", components.name, "Component class name");
+  comp_cmd->add_flag("--json", components.json, "Machine-readable output");
+  comp_cmd->add_flag("--markdown", components.markdown, "The component reference page");
+  comp_cmd->add_option("--plugin", components.plugins, "Also load this plugin (repeatable)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "pliant: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  try {
+    if (run_cmd->parsed()) return Run(run);
+    if (cmp_cmd->parsed()) return CompareState(compare);
+    if (comp_cmd->parsed()) return Components(components);
+  } catch (const pliant::core::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "pliant: internal error: " << e.what() << "\n";
+    return kExitSimulationFailure;
+  }
+  return kExitBadInput;
+}
