@@ -1,0 +1,63 @@
+// Sparse matrix of 3x3 blocks with a fixed, symmetric pattern (block CSR, full storage).
+//
+// The pattern is the node graph of a tetrahedral mesh: block (i, j) exists when i == j or nodes
+// i and j share a tetrahedron. It is built once; each step only overwrites the values, so
+// assembly is a scatter into precomputed slots (no search, no allocation). Each block is stored
+// row-major (9 doubles). A 3N vector stacks node vectors: entry 3 i + a is component a of node i.
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pliant/fem/tet_mesh.h"
+
+namespace pliant::fem {
+
+class BlockSparseMatrix {
+ public:
+  BlockSparseMatrix() = default;
+
+  /// Pattern of the node graph of `tetrahedra` over `num_nodes` nodes (every node has its
+  /// diagonal block, even if isolated). Values are zero.
+  static BlockSparseMatrix FromTetrahedra(int num_nodes, std::span<const Tetra> tetrahedra);
+
+  int num_block_rows() const { return n_; }
+  int rows() const { return 3 * n_; }
+  int num_blocks() const { return static_cast<int>(col_.size()); }
+
+  /// Slot of block (i, j), or -1 when the pattern has no such block. O(log row length).
+  int BlockIndex(int i, int j) const;
+  int diagonal_block(int i) const { return diag_[i]; }
+  /// Slot of block (j, i) for the block in slot k = (i, j).
+  int transpose_block(int k) const { return transpose_[k]; }
+
+  const std::vector<int>& row_start() const { return row_start_; }  ///< n + 1 offsets
+  const std::vector<int>& block_col() const { return col_; }        ///< column of each slot
+
+  double* block(int k) { return values_.data() + 9 * static_cast<size_t>(k); }
+  const double* block(int k) const { return values_.data() + 9 * static_cast<size_t>(k); }
+  std::vector<double>& values() { return values_; }
+  const std::vector<double>& values() const { return values_; }
+
+  void SetZero();
+  /// A += diag(d) for a 3N vector d (e.g. a lumped mass times a factor).
+  void AddToDiagonal(const Eigen::VectorXd& d);
+  /// Scalar diagonal, 3N.
+  Eigen::VectorXd Diagonal() const;
+  /// y = A x. Sizes 3N; y must not alias x.
+  void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// Replaces the rows and columns of the given scalar dofs (3 node + axis) by those of the
+  /// identity: the projection of a fixed (Dirichlet) constraint, P A P + (I - P).
+  void ApplyFixedDofs(std::span<const int> dofs);
+  /// Dense copy, for tests.
+  Eigen::MatrixXd ToDense() const;
+
+ private:
+  int n_ = 0;
+  std::vector<int> row_start_, col_, diag_, transpose_;
+  std::vector<double> values_;
+};
+
+}  // namespace pliant::fem
