@@ -71,9 +71,10 @@ TEST(Depth, TiltedPlaneFromGeneralPose) {
                                        Eigen::Vector3d(0.05, 0.1, 0.0));
   const Eigen::Vector3d view = (Eigen::Vector3d(0.05, 0.1, 0.0) - Eigen::Vector3d(0.3, -0.2, 0.9));
   // A plane through the target whose normal makes 60 degrees with the view direction.
+  // Tilted about an axis diagonal in the image, so depth varies along both u and v.
   const Eigen::Vector3d side = view.cross(Eigen::Vector3d::UnitZ()).normalized();
-  const Eigen::Vector3d normal =
-      Eigen::AngleAxisd(M_PI / 3, side) * (-view.normalized());
+  const Eigen::Vector3d axis = (side + view.cross(side).normalized()).normalized();
+  const Eigen::Vector3d normal = Eigen::AngleAxisd(M_PI / 3, axis) * (-view.normalized());
   ExpectPlaneDepth(camera, Eigen::Vector3d(0.05, 0.1, 0.0), normal);
 }
 
