@@ -66,12 +66,20 @@ ClikController::ClikController(const HandModel& model, ClikOptions options)
 void ClikController::Step(const Eigen::Ref<const Eigen::VectorXd>& m,
                           const Eigen::Ref<const Eigen::Matrix3Xd>& x_d,
                           Eigen::Ref<Eigen::VectorXd> m_next) {
+  Step(m, m, x_d, m_next);
+}
+
+void ClikController::Step(const Eigen::Ref<const Eigen::VectorXd>& m,
+                          const Eigen::Ref<const Eigen::VectorXd>& m_command,
+                          const Eigen::Ref<const Eigen::Matrix3Xd>& x_d,
+                          Eigen::Ref<Eigen::VectorXd> m_next) {
   const SourceLocation here{};
   const int nm = model_.num_motors(), nf = model_.num_fingertips();
   PLIANT_CHECK_INPUT(x_d.cols() == nf, here, "ClikController::Step: targets have ", x_d.cols(),
                      " columns, expected ", nf, " (one per fingertip)");
-  PLIANT_CHECK_INPUT(m_next.size() == nm, here, "ClikController::Step: m_next has size ",
-                     m_next.size(), ", expected ", nm);
+  PLIANT_CHECK_INPUT(m_next.size() == nm && m_command.size() == nm, here,
+                     "ClikController::Step: m_next / m_command have sizes ", m_next.size(), " / ",
+                     m_command.size(), ", expected ", nm);
   ComputeFingertipKinematics(model_, m, &data_);  // checks m's size
 
   Eigen::Vector3d centroid_error = Eigen::Vector3d::Zero();
@@ -108,7 +116,7 @@ void ClikController::Step(const Eigen::Ref<const Eigen::VectorXd>& m,
   m_dot_ *= scale;
   const double dt = 1.0 / options_.rate;
   for (int k = 0; k < nm; ++k) {
-    m_next(k) = std::clamp(m(k) + dt * m_dot_(k), options_.lower(k), options_.upper(k));
+    m_next(k) = std::clamp(m_command(k) + dt * m_dot_(k), options_.lower(k), options_.upper(k));
   }
 }
 

@@ -65,6 +65,12 @@ class ClikController {
   /// m_next (n_m) and updates errors() at m. No allocation.
   void Step(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::Matrix3Xd>& x_d,
             Eigen::Ref<Eigen::VectorXd> m_next);
+  /// The same with the kinematics (the feedback) at the measured motors and the integration
+  /// from the previous command: m_next = clamp(m_command + dt m_dot(m_measured)). Use this with
+  /// a driver whose motors lag their commands (HandDriver).
+  void Step(const Eigen::Ref<const Eigen::VectorXd>& m_measured,
+            const Eigen::Ref<const Eigen::VectorXd>& m_command,
+            const Eigen::Ref<const Eigen::Matrix3Xd>& x_d, Eigen::Ref<Eigen::VectorXd> m_next);
 
   /// Steps from m0 (the command fed back as the measurement) until the max per-finger error is
   /// below `tolerance` (m), the motors stop moving (|Δm| < 1e-12 rad), or max_iterations.
