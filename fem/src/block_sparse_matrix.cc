@@ -14,7 +14,8 @@ BlockSparseMatrix BlockSparseMatrix::FromTetrahedra(int num_nodes,
   for (const Tetra& t : tetrahedra) {
     for (int a = 0; a < 4; ++a) {
       PLIANT_ASSERT(t[a] >= 0 && t[a] < num_nodes);
-      for (int b = 0; b < 4; ++b) adjacency[t[a]].push_back(t[b]);
+      for (int b = 0; b < 4; ++b)
+        if (t[b] > t[a]) adjacency[t[a]].push_back(t[b]);
     }
   }
   BlockSparseMatrix m;
@@ -29,16 +30,22 @@ BlockSparseMatrix BlockSparseMatrix::FromTetrahedra(int num_nodes,
   m.col_.reserve(m.row_start_[num_nodes]);
   for (const auto& row : adjacency) m.col_.insert(m.col_.end(), row.begin(), row.end());
   m.diag_.resize(num_nodes);
-  for (int i = 0; i < num_nodes; ++i) m.diag_[i] = m.BlockIndex(i, i);
-  m.transpose_.resize(m.col_.size());
+  for (int i = 0; i < num_nodes; ++i) m.diag_[i] = m.row_start_[i];  // first: j == i
+  m.upper_col_start_.assign(num_nodes + 1, 0);
+  for (size_t k = 0; k < m.col_.size(); ++k) ++m.upper_col_start_[m.col_[k] + 1];
+  for (int i = 0; i < num_nodes; ++i) --m.upper_col_start_[i + 1];  // drop the diagonal
+  for (int i = 0; i < num_nodes; ++i) m.upper_col_start_[i + 1] += m.upper_col_start_[i];
+  m.upper_col_slot_.resize(m.upper_col_start_[num_nodes]);
+  std::vector<int> fill(m.upper_col_start_.begin(), m.upper_col_start_.end() - 1);
   for (int i = 0; i < num_nodes; ++i)
-    for (int k = m.row_start_[i]; k < m.row_start_[i + 1]; ++k)
-      m.transpose_[k] = m.BlockIndex(m.col_[k], i);
+    for (int k = m.row_start_[i] + 1; k < m.row_start_[i + 1]; ++k)
+      m.upper_col_slot_[fill[m.col_[k]]++] = k;
   m.values_.assign(9 * m.col_.size(), 0.0);
   return m;
 }
 
 int BlockSparseMatrix::BlockIndex(int i, int j) const {
+  if (i > j || i < 0 || j >= n_) return -1;
   const auto begin = col_.begin() + row_start_[i], end = col_.begin() + row_start_[i + 1];
   const auto it = std::lower_bound(begin, end, j);
   return (it != end && *it == j) ? static_cast<int>(it - col_.begin()) : -1;
@@ -68,19 +75,29 @@ Eigen::VectorXd BlockSparseMatrix::Diagonal() const {
 void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   PLIANT_ASSERT(x.size() == rows() && y.size() == rows() && x.data() != y.data());
   const double* xv = x.data();
+  double* yv = y.data();
   const double* v = values_.data();
+  std::fill_n(yv, 3 * n_, 0.0);
   for (int i = 0; i < n_; ++i) {
-    double y0 = 0, y1 = 0, y2 = 0;
-    for (int k = row_start_[i]; k < row_start_[i + 1]; ++k) {
+    const double x0 = xv[3 * i], x1 = xv[3 * i + 1], x2 = xv[3 * i + 2];
+    const double* d = v + 9 * static_cast<size_t>(row_start_[i]);
+    double y0 = d[0] * x0 + d[1] * x1 + d[2] * x2;
+    double y1 = d[3] * x0 + d[4] * x1 + d[5] * x2;
+    double y2 = d[6] * x0 + d[7] * x1 + d[8] * x2;
+    for (int k = row_start_[i] + 1; k < row_start_[i + 1]; ++k) {
       const double* b = v + 9 * static_cast<size_t>(k);
       const double* xj = xv + 3 * col_[k];
+      double* yj = yv + 3 * col_[k];
       y0 += b[0] * xj[0] + b[1] * xj[1] + b[2] * xj[2];
       y1 += b[3] * xj[0] + b[4] * xj[1] + b[5] * xj[2];
       y2 += b[6] * xj[0] + b[7] * xj[1] + b[8] * xj[2];
+      yj[0] += b[0] * x0 + b[3] * x1 + b[6] * x2;
+      yj[1] += b[1] * x0 + b[4] * x1 + b[7] * x2;
+      yj[2] += b[2] * x0 + b[5] * x1 + b[8] * x2;
     }
-    y[3 * i] = y0;
-    y[3 * i + 1] = y1;
-    y[3 * i + 2] = y2;
+    yv[3 * i] += y0;
+    yv[3 * i + 1] += y1;
+    yv[3 * i + 2] += y2;
   }
 }
 
@@ -88,10 +105,16 @@ void BlockSparseMatrix::ApplyFixedDofs(std::span<const int> dofs) {
   for (int d : dofs) {
     const int i = d / 3, a = d % 3;
     PLIANT_ASSERT(i >= 0 && i < n_);
+    // Row 3i+a: row a of the stored blocks of block row i (incl. the diagonal block) ...
     for (int k = row_start_[i]; k < row_start_[i + 1]; ++k) {
       double* row = block(k);
       row[3 * a] = row[3 * a + 1] = row[3 * a + 2] = 0;
-      double* col = block(transpose_[k]);
+    }
+    // ... column 3i+a: column a of the stored blocks (k, i), k <= i.
+    double* diag = block(diag_[i]);
+    diag[a] = diag[3 + a] = diag[6 + a] = 0;
+    for (int s = upper_col_start_[i]; s < upper_col_start_[i + 1]; ++s) {
+      double* col = block(upper_col_slot_[s]);
       col[a] = col[3 + a] = col[6 + a] = 0;
     }
   }
@@ -103,7 +126,10 @@ Eigen::MatrixXd BlockSparseMatrix::ToDense() const {
   for (int i = 0; i < n_; ++i)
     for (int k = row_start_[i]; k < row_start_[i + 1]; ++k)
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) a(3 * i + r, 3 * col_[k] + c) = block(k)[3 * r + c];
+        for (int c = 0; c < 3; ++c) {
+          a(3 * i + r, 3 * col_[k] + c) = block(k)[3 * r + c];
+          a(3 * col_[k] + c, 3 * i + r) = block(k)[3 * r + c];
+        }
   return a;
 }
 

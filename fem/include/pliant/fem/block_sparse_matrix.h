@@ -1,9 +1,12 @@
-// Sparse matrix of 3x3 blocks with a fixed, symmetric pattern (block CSR, full storage).
+// Symmetric sparse matrix of 3x3 blocks with a fixed pattern, upper block triangle stored
+// (block CSR over block rows, columns j >= i).
 //
 // The pattern is the node graph of a tetrahedral mesh: block (i, j) exists when i == j or nodes
 // i and j share a tetrahedron. It is built once; each step only overwrites the values, so
 // assembly is a scatter into precomputed slots (no search, no allocation). Each block is stored
-// row-major (9 doubles). A 3N vector stacks node vectors: entry 3 i + a is component a of node i.
+// row-major (9 doubles); block (j, i), j > i, is the transpose of the stored (i, j). Storing one
+// triangle halves the memory traffic of the product, which bounds CG's speed.
+// A 3N vector stacks node vectors: entry 3 i + a is component a of node i.
 #pragma once
 
 #include <span>
@@ -25,13 +28,11 @@ class BlockSparseMatrix {
 
   int num_block_rows() const { return n_; }
   int rows() const { return 3 * n_; }
-  int num_blocks() const { return static_cast<int>(col_.size()); }
+  int num_blocks() const { return static_cast<int>(col_.size()); }  ///< stored (upper) blocks
 
-  /// Slot of block (i, j), or -1 when the pattern has no such block. O(log row length).
+  /// Slot of stored block (i, j), i <= j, or -1 when the pattern has no such block.
   int BlockIndex(int i, int j) const;
   int diagonal_block(int i) const { return diag_[i]; }
-  /// Slot of block (j, i) for the block in slot k = (i, j).
-  int transpose_block(int k) const { return transpose_[k]; }
 
   const std::vector<int>& row_start() const { return row_start_; }  ///< n + 1 offsets
   const std::vector<int>& block_col() const { return col_; }        ///< column of each slot
@@ -51,12 +52,13 @@ class BlockSparseMatrix {
   /// Replaces the rows and columns of the given scalar dofs (3 node + axis) by those of the
   /// identity: the projection of a fixed (Dirichlet) constraint, P A P + (I - P).
   void ApplyFixedDofs(std::span<const int> dofs);
-  /// Dense copy, for tests.
+  /// Dense symmetric copy, for tests.
   Eigen::MatrixXd ToDense() const;
 
  private:
   int n_ = 0;
-  std::vector<int> row_start_, col_, diag_, transpose_;
+  std::vector<int> row_start_, col_, diag_;
+  std::vector<int> upper_col_start_, upper_col_slot_;  // slots (k, i), k < i, of column i
   std::vector<double> values_;
 };
 

@@ -1,0 +1,62 @@
+// Implicit (backward) Euler with Rayleigh damping, one linearised solve per step, with the
+// semantics of SOFA's EulerImplicitSolver (so SOFA scenes reproduce) [Baraff & Witkin 1998]:
+//   (1 + h alpha_m) M + h (h + alpha_k) K ) dv = h ( f(x, v) - (h + alpha_k) K v - alpha_m M v )
+//   v <- v + dv,   x <- x + h v
+// with K = -df/dx (corotational tangent at x, as SOFA's TetrahedronFEMForceField), h = dt,
+// alpha_m = rayleighMass (1/s), alpha_k = rayleighStiffness (s); fixed dofs are projected out.
+// The step never throws: a linear solver that did not converge is reported in StepReport.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/linear_solvers.h"
+#include "pliant/fem/soft_body.h"
+
+namespace pliant::fem {
+
+enum class LinearSolverKind {
+  kCg,         ///< assembled CG (SOFA's CGLinearSolver semantics with cg options)
+  kCholmod,    ///< CHOLMOD refactorised every step
+  kFactorPcg,  ///< CG preconditioned by the last CHOLMOD factor, refactorised when needed
+};
+
+struct ImplicitEulerOptions {
+  double dt = 0.01;                 ///< s
+  double rayleigh_stiffness = 0.1;  ///< alpha_k (s)
+  double rayleigh_mass = 0.1;       ///< alpha_m (1/s)
+  LinearSolverKind linear_solver = LinearSolverKind::kCg;
+  CgOptions cg{25, 3.1622776601683795e-5, 1e-9};  ///< SOFA's iterations 25, tolerance 1e-9
+  bool jacobi = false;                            ///< Jacobi preconditioner for kCg
+  FactorPcgOptions factor_pcg;
+};
+
+struct StepReport {
+  int linear_iterations = 0;
+  bool linear_converged = true;   ///< false: CG hit its cap / factorisation failed
+  bool refactorized = false;
+  int inverted_elements = 0;
+  double force_seconds = 0;     ///< force evaluation (rotations) in this step
+  double assembly_seconds = 0;  ///< stiffness / system assembly
+  double solve_seconds = 0;     ///< linear solve
+};
+
+class ImplicitEulerSolver {
+ public:
+  ImplicitEulerSolver(SoftBody& body, const ImplicitEulerOptions& options);
+  /// Advances state by dt. No allocation, no throw.
+  StepReport Step(SoftBodyState& state);
+  const ImplicitEulerOptions& options() const { return options_; }
+  int num_refactorizations() const;
+
+ private:
+  SoftBody& body_;
+  ImplicitEulerOptions options_;
+  BlockSparseMatrix a_;
+  Eigen::VectorXd f_, b_, dv_, kv_;
+  ConjugateGradient cg_;
+  CholmodSolver cholmod_;
+  FactorPcgSolver factor_pcg_;
+};
+
+}  // namespace pliant::fem

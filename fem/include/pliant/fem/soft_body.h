@@ -1,0 +1,91 @@
+// A deformable body: the constant model (rest shape, topology, material, masses, boundary
+// conditions) and the evaluation of its forces and tangent matrices at a state. The state
+// that a step changes (positions, velocities) lives apart, in SoftBodyState; the per-step
+// caches (element rotations, contact flags) are the body's workspace.
+//
+// Sign convention: forces f(x, v) in N; the stiffness is K = -df/dx (N/m), symmetric positive
+// semidefinite for the corotational tangent. Vectors are 3N, node-major.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/boundary_conditions.h"
+#include "pliant/fem/tet_mesh.h"
+#include "pliant/fem/tetrahedron_fem.h"
+
+namespace pliant::fem {
+
+/// What a step changes.
+struct SoftBodyState {
+  Eigen::VectorXd x;  ///< 3N positions (m)
+  Eigen::VectorXd v;  ///< 3N velocities (m/s)
+  double time = 0;    ///< s
+};
+
+class SoftBody {
+ public:
+  /// node_mass: #V masses (kg), e.g. LumpedMassFromDensity. Throws core::InputError on bad input.
+  SoftBody(const TetMesh& mesh, const TetFemParameters& fem, const Eigen::VectorXd& node_mass);
+
+  // Configuration, before stepping.
+  /// Fixed nodes (all three axes); replaces any previous fixed set. Throws core::InputError
+  /// for a bad index.
+  void SetFixedNodes(const std::vector<int>& nodes);
+  /// Fixed scalar dofs 3 node + axis (SOFA's PartialFixedConstraint); adds to the fixed set.
+  void AddFixedDofs(const std::vector<int>& dofs);
+  void SetPointForces(std::vector<PointForce> forces);
+  void SetGravity(const Vec3& gravity, bool enabled = true);  ///< m/s^2, acts through the mass
+  void SetPlane(std::optional<PenaltyPlane> plane);
+
+  int num_nodes() const { return fem_.num_nodes(); }
+  int num_dofs() const { return 3 * fem_.num_nodes(); }
+  const TetrahedronFem& fem() const { return fem_; }
+  const TetFemData& fem_data() const { return data_; }
+  const Eigen::VectorXd& mass() const { return mass_; }  ///< 3N diagonal of M (kg)
+  const std::vector<int>& fixed_dofs() const { return fixed_; }  ///< sorted scalar dofs
+  const std::vector<PointForce>& point_forces() const { return point_forces_; }
+  const std::optional<PenaltyPlane>& plane() const { return plane_; }
+  /// Gravity + point forces (N), the load that contact and elasticity balance at rest.
+  Eigen::VectorXd ExternalLoad() const;
+
+  SoftBodyState RestState() const;  ///< x = rest positions, v = 0
+
+  /// f = elastic + gravity + point forces + contact at x (3N), updating the rotations and
+  /// contact set (nodes at depth >= 0, touching included so that the tangent sees the plane)
+  /// used by the next AssembleStiffness. Fixed dofs are zeroed. No allocation.
+  void ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f);
+  /// Total contact force of the last ComputeForce (N).
+  const Vec3& contact_force() const { return contact_force_; }
+  int num_contacts() const { return num_contacts_; }
+
+  /// A matrix with the body's pattern (allocates; do it once).
+  BlockSparseMatrix MakeMatrix() const { return pattern_; }
+  /// A = k_factor K (K of the last ComputeForce, elastic + contact), overwriting A.
+  void AssembleStiffness(double k_factor, TangentKind kind, BlockSparseMatrix& a) const;
+  /// A += m_factor M, then rows/columns of fixed nodes replaced by the identity.
+  void FinishSystem(double m_factor, BlockSparseMatrix& a) const;
+  /// Zeroes the fixed dofs of a 3N vector.
+  void ProjectFixed(Eigen::VectorXd& v) const;
+
+ private:
+  TetrahedronFem fem_;
+  TetFemData data_;
+  Eigen::VectorXd mass_;
+  std::vector<int> fixed_;  // sorted scalar dofs
+  std::vector<PointForce> point_forces_;
+  Vec3 gravity_ = Vec3::Zero();
+  bool gravity_enabled_ = false;
+  std::optional<PenaltyPlane> plane_;
+  std::vector<int> contact_nodes_;
+  Vec3 contact_force_ = Vec3::Zero();
+  int num_contacts_ = 0;
+  BlockSparseMatrix pattern_;
+  std::vector<std::array<int, 16>> slots_;
+};
+
+}  // namespace pliant::fem

@@ -1,0 +1,69 @@
+// Quasi-static equilibrium f(x) = 0 (elastic + gravity + point loads + contact, fixed nodes
+// held) by Newton-Raphson [Wriggers, Nonlinear FEM, ch. 5]:
+//   K(x_k) dx = f(x_k),  x_{k+1} = x_k + alpha dx,  K = -df/dx (exact tangent by default),
+// with a backtracking line search on |f| (alpha = 1, 1/2, ... while |f(x + alpha dx)| >
+// (1 - 1e-4 alpha) |f(x)|). Converged when |f| <= force_tolerance * F_ref, F_ref = max(|f_ext|,
+// |f(x_0)|) (the load, or the initial residual when displacements drive the problem), and
+// |dx|_inf <= displacement_tolerance * L (L = rest bounding-box diagonal). If the exact
+// tangent is not positive definite, the iteration falls back to the corotational one.
+// Solve never throws; the status says how it ended.
+#pragma once
+
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/implicit_euler.h"
+#include "pliant/fem/linear_solvers.h"
+#include "pliant/fem/soft_body.h"
+
+namespace pliant::fem {
+
+enum class NewtonStatus { kConverged, kMaxIterations, kLinearSolverFailed, kDiverged };
+std::string_view NewtonStatusName(NewtonStatus status);
+
+struct StaticNewtonOptions {
+  int max_iterations = 30;
+  double force_tolerance = 1e-8;         ///< relative to F_ref = max(|f_ext|, |f(x_0)|)
+  double displacement_tolerance = 1e-8;  ///< relative to the rest bounding-box diagonal
+  bool line_search = true;
+  int max_line_search = 10;
+  TangentKind tangent = TangentKind::kExact;
+  LinearSolverKind linear_solver = LinearSolverKind::kCholmod;
+  CgOptions cg{2000, 1e-10, 1e-300};  ///< for kCg (Jacobi-preconditioned)
+  FactorPcgOptions factor_pcg;
+};
+
+struct NewtonReport {
+  NewtonStatus status = NewtonStatus::kMaxIterations;
+  int iterations = 0;
+  double residual = 0;    ///< |f| / F_ref at exit
+  double increment = 0;   ///< |dx|_inf / L of the last iteration
+  int linear_iterations = 0;
+  int refactorizations = 0;
+  int line_search_cuts = 0;
+  int tangent_fallbacks = 0;   ///< iterations that used the corotational tangent instead
+  int inverted_elements = 0;
+  double seconds = 0;
+};
+
+class StaticNewtonSolver {
+ public:
+  StaticNewtonSolver(SoftBody& body, const StaticNewtonOptions& options);
+  /// Iterates from state.x to equilibrium; state.v is left untouched.
+  NewtonReport Solve(SoftBodyState& state);
+
+ private:
+  bool SolveLinear(NewtonReport& report);
+  SoftBody& body_;
+  StaticNewtonOptions options_;
+  double length_ = 1;
+  BlockSparseMatrix k_;
+  Eigen::VectorXd f_, dx_, x_trial_, f_trial_;
+  ConjugateGradient cg_;
+  CholmodSolver cholmod_;
+  FactorPcgSolver factor_pcg_;
+};
+
+}  // namespace pliant::fem

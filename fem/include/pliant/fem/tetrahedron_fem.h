@@ -1,0 +1,124 @@
+// Linear tetrahedral finite elements, linear isotropic elasticity in a corotated frame.
+//
+// Per element e with rest vertices X_0..X_3, rest edge matrix D_m = [X_1-X_0, X_2-X_0, X_3-X_0]
+// (3x3), volume V = det(D_m)/6 and shape gradients g_i (g_1..g_3 = rows of D_m^-1,
+// g_0 = -(g_1+g_2+g_3)); for current vertices x_i, F = D_s D_m^-1 (3x3). With a rotation R of the
+// element (R = I for `small`), the strain is the small strain of the unrotated deformation,
+//   eps = sym(R^T F) - I,  sigma = lambda tr(eps) I + 2 mu eps,  P = R sigma,
+// and the nodal elastic forces are f_i = -V P g_i (N when E is in Pa and lengths in m). This is
+// f_e = -R K_e (R^T x - X) with K_e the linear 12x12 stiffness [Felippa, IFEM ch. 9], the
+// corotational formulation of [Müller & Gross 2004] / [Nesme et al. 2005] used by SOFA's
+// TetrahedronFEMForceField. The rotation R depends on `method`:
+//  - small: R = I (linear elasticity; not invariant under rotation).
+//  - large: SOFA's "QR" frame: x axis along edge 01, z along (01 x 02), y = z x x, computed at
+//    rest (R0) and now (R1); R = R1^T R0. Not the polar rotation, but cheap and what SOFA uses.
+//  - polar: R from the polar decomposition F = R S (scaled Newton iteration [Higham 1986]).
+//  - svd: R = U V^T from F = U Sigma V^T, with the sign of the smallest singular value flipped
+//    when det F < 0, so that inverted elements are pushed back [Irving et al. 2004].
+// For polar/svd, P is the first Piola stress of Psi(F) = mu |S - I|^2 + lambda/2 tr(S - I)^2
+// (the "corotated linear" energy), so forces are conservative and the exact tangent is
+//   dP = 2 mu dF + lambda tr(R^T dF) R + (lambda tr(S - I) - 2 mu) dR,  R^T dR = [w]x,
+//   w = (tr(S) I - S)^-1 axial(R^T dF - dF^T R)           [McAdams et al. 2011].
+// The `corotational` tangent is SOFA's R K_e R^T (no dR term): symmetric positive semidefinite,
+// exact at rest and for rigid motions, and the one an implicit Euler step uses to match SOFA.
+//
+// The model (this class) is constant after construction; TetFemData carries what a step
+// changes (rotations, stretches, inverted elements).
+#pragma once
+
+#include <array>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/tet_mesh.h"
+
+namespace pliant::fem {
+
+using Mat3 = Eigen::Matrix3d;
+
+enum class FemMethod { kSmall, kLarge, kPolar, kSvd };
+/// "small", "large", "polar", "svd" (SOFA's names). Throws core::InputError otherwise.
+FemMethod ParseFemMethod(std::string_view name);
+std::string_view FemMethodName(FemMethod method);
+
+/// Which tangent stiffness to build.
+enum class TangentKind {
+  kCorotational,  ///< R K_e R^T (SOFA's); exact for `small`
+  kExact,         ///< consistent tangent for small, polar, svd; for large, same as corotational
+};
+
+struct TetFemParameters {
+  double young_modulus = 1000;  ///< E (Pa), used when element_young_modulus is empty
+  double poisson_ratio = 0.4;   ///< nu in (-1, 0.5)
+  FemMethod method = FemMethod::kLarge;
+  std::vector<double> element_young_modulus;  ///< optional, #T values of E (Pa)
+};
+
+/// Constant per-element data.
+struct TetElement {
+  Mat3 dm_inv;                 ///< D_m^-1 (1/m)
+  Mat3 rest_frame;             ///< R0 of method `large` (rows: frame axes in world)
+  std::array<int, 4> nodes;
+  double volume;               ///< V (m^3)
+  double lambda, mu;           ///< Lamé coefficients (Pa)
+};
+
+/// Per-step data of the force field.
+struct TetFemData {
+  std::vector<Mat3> rotation;  ///< #T element rotations R (rest -> current)
+  std::vector<Mat3> stretch;   ///< #T S = R^T F (polar/svd), for the exact tangent
+  std::vector<unsigned char> inverted;  ///< #T, 1 where det F <= 0 at the last force evaluation
+  int num_inverted = 0;        ///< elements with det F <= 0 at the last force evaluation
+};
+
+class TetrahedronFem {
+ public:
+  /// Validates the mesh (indices, non-degenerate positively oriented tetrahedra) and the
+  /// material; throws core::InputError naming the element or the value otherwise.
+  TetrahedronFem(const TetMesh& mesh, const TetFemParameters& parameters);
+
+  int num_nodes() const { return num_nodes_; }
+  int num_elements() const { return static_cast<int>(elements_.size()); }
+  FemMethod method() const { return method_; }
+  const std::vector<TetElement>& elements() const { return elements_; }
+  const Eigen::VectorXd& rest_positions() const { return rest_; }  ///< 3N (m)
+
+  TetFemData MakeData() const;
+
+  /// f += elastic forces at positions x (3N), updating data's rotations. No allocation.
+  void AddForce(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f) const;
+
+  /// Element slots in `matrix` (block (a, b) at 4 a + b; ~slot when the stored block is
+  /// (n_b, n_a)), computed once.
+  std::vector<std::array<int, 16>> ElementSlots(const BlockSparseMatrix& matrix) const;
+
+  /// matrix += scale * K, K = -df/dx at the state of the last AddForce (symmetric: the upper
+  /// triangle is what is added). No allocation.
+  void AddStiffness(const TetFemData& data, TangentKind kind, double scale,
+                    std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const;
+
+  /// out += scale * K dx with the corotational tangent, matrix-free. No allocation.
+  void AddStiffnessProduct(const TetFemData& data, double scale, const Eigen::VectorXd& dx,
+                           Eigen::VectorXd& out) const;
+
+  /// Elastic energy (J) at x, for small, polar and svd (conservative); NaN for large.
+  double Energy(const Eigen::VectorXd& x) const;
+
+ private:
+  int num_nodes_ = 0;
+  FemMethod method_;
+  Eigen::VectorXd rest_;
+  std::vector<TetElement> elements_;
+};
+
+/// Polar decomposition F = R S of a 3x3 with det F > 0 (scaled Newton, [Higham 1986]).
+Mat3 PolarRotation(const Mat3& f);
+/// R = U V^T from the SVD, with the smallest singular value's sign flipped when det F < 0 so
+/// that R is a rotation; `inverted` tells whether it was flipped.
+Mat3 InvertibleRotation(const Mat3& f, bool* inverted);
+
+}  // namespace pliant::fem

@@ -1,0 +1,226 @@
+#include "pliant/fem/linear_solvers.h"
+
+#include <cholmod.h>
+
+#include <cmath>
+#include <vector>
+
+#include "pliant/core/error.h"
+
+namespace pliant::fem {
+
+CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditioner,
+                                  const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                  const CgOptions& options) {
+  const Eigen::Index n = b.size();
+  PLIANT_ASSERT(x.size() == n);
+  r_.resize(n);
+  z_.resize(n);
+  p_.resize(n);
+  q_.resize(n);
+  CgResult result;
+  const double norm_b = b.norm();
+  if (norm_b == 0) {
+    x.setZero();
+    result.converged = true;
+    return result;
+  }
+  a(x, q_);
+  r_ = b - q_;
+  double rr = r_.squaredNorm();
+  const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
+  double rho = 0;
+  for (int it = 0; it < options.max_iterations; ++it) {
+    if (rr <= tol2) break;
+    if (preconditioner) {
+      preconditioner(r_, z_);
+    } else {
+      z_ = r_;
+    }
+    const double rho_new = r_.dot(z_);
+    if (it == 0) {
+      p_ = z_;
+    } else {
+      p_ = z_ + (rho_new / rho) * p_;
+    }
+    rho = rho_new;
+    a(p_, q_);
+    const double den = p_.dot(q_);
+    if (!(den > options.threshold)) break;
+    const double alpha = rho / den;
+    x += alpha * p_;
+    r_ -= alpha * q_;
+    rr = r_.squaredNorm();
+    result.iterations = it + 1;
+  }
+  result.relative_residual = std::sqrt(rr) / norm_b;
+  result.converged = rr <= tol2;
+  return result;
+}
+
+CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi,
+                                  const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                  const CgOptions& options) {
+  Operator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) { a.Multiply(in, out); };
+  Operator pre;
+  if (jacobi) {
+    inv_diag_ = a.Diagonal().cwiseInverse();
+    pre = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
+      out = inv_diag_.cwiseProduct(in);
+    };
+  }
+  return Solve(op, pre, b, x, options);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct CholmodSolver::Impl {
+  cholmod_common common;
+  cholmod_sparse* matrix = nullptr;  // lower triangle, CSC
+  cholmod_factor* factor = nullptr;
+  cholmod_dense* x = nullptr;
+  cholmod_dense* y = nullptr;
+  cholmod_dense* e = nullptr;
+  std::vector<long> source;  // CSC entry -> index into the block values
+  bool factor_valid = false;
+
+  Impl() {
+    cholmod_start(&common);
+    common.print = 0;
+    common.error_handler = nullptr;
+  }
+  ~Impl() {
+    if (x) cholmod_free_dense(&x, &common);
+    if (y) cholmod_free_dense(&y, &common);
+    if (e) cholmod_free_dense(&e, &common);
+    if (factor) cholmod_free_factor(&factor, &common);
+    if (matrix) cholmod_free_sparse(&matrix, &common);
+    cholmod_finish(&common);
+  }
+  void CopyValues(const BlockSparseMatrix& a) {
+    const double* v = a.values().data();
+    double* out = static_cast<double*>(matrix->x);
+    for (size_t k = 0; k < source.size(); ++k) out[k] = v[source[k]];
+  }
+};
+
+CholmodSolver::CholmodSolver() : impl_(std::make_unique<Impl>()) {}
+CholmodSolver::~CholmodSolver() = default;
+
+bool CholmodSolver::analyzed() const { return impl_->factor != nullptr; }
+bool CholmodSolver::has_factor() const { return impl_->factor_valid; }
+double CholmodSolver::factor_nonzeros() const {
+  if (!impl_->factor) return 0;
+  return impl_->common.lnz;
+}
+
+void CholmodSolver::Analyze(const BlockSparseMatrix& a) {
+  Impl& m = *impl_;
+  if (m.factor) cholmod_free_factor(&m.factor, &m.common);
+  if (m.matrix) cholmod_free_sparse(&m.matrix, &m.common);
+  m.factor_valid = false;
+  // Column j of the lower triangle of a symmetric A is row j's upper part: scalar row
+  // r = 3 i + a of block row i, entries of block columns >= i with scalar column >= r.
+  const int n = a.rows();
+  std::vector<long> col_ptr(n + 1, 0);
+  std::vector<int> row_index;
+  m.source.clear();
+  for (int i = 0; i < a.num_block_rows(); ++i) {
+    for (int ra = 0; ra < 3; ++ra) {
+      const int r = 3 * i + ra;
+      for (int k = a.row_start()[i]; k < a.row_start()[i + 1]; ++k) {
+        const int j = a.block_col()[k];
+        if (j < i) continue;
+        for (int cb = 0; cb < 3; ++cb) {
+          const int c = 3 * j + cb;
+          if (c < r) continue;
+          row_index.push_back(c);
+          m.source.push_back(9L * k + 3 * ra + cb);
+        }
+      }
+      col_ptr[r + 1] = static_cast<long>(row_index.size());
+    }
+  }
+  m.matrix = cholmod_allocate_sparse(n, n, row_index.size(), /*sorted=*/1, /*packed=*/1,
+                                     /*stype=*/-1, CHOLMOD_REAL, &m.common);
+  PLIANT_ASSERT(m.matrix != nullptr, "cholmod_allocate_sparse failed");
+  int* p = static_cast<int*>(m.matrix->p);
+  int* ri = static_cast<int*>(m.matrix->i);
+  for (int c = 0; c <= n; ++c) p[c] = static_cast<int>(col_ptr[c]);
+  std::copy(row_index.begin(), row_index.end(), ri);
+  m.CopyValues(a);
+  m.common.supernodal = CHOLMOD_AUTO;
+  m.factor = cholmod_analyze(m.matrix, &m.common);
+  PLIANT_ASSERT(m.factor != nullptr, "cholmod_analyze failed, status ", m.common.status);
+  ++num_analyses_;
+}
+
+bool CholmodSolver::Factorize(const BlockSparseMatrix& a) {
+  Impl& m = *impl_;
+  if (!m.factor) Analyze(a);
+  m.CopyValues(a);
+  const int ok = cholmod_factorize(m.matrix, m.factor, &m.common);
+  ++num_factorizations_;
+  m.factor_valid = ok && m.common.status == CHOLMOD_OK;
+  return m.factor_valid;
+}
+
+void CholmodSolver::Solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
+  Impl& m = *impl_;
+  PLIANT_ASSERT(m.factor_valid, "CholmodSolver::Solve without a factor");
+  PLIANT_ASSERT(b.size() == static_cast<Eigen::Index>(m.matrix->nrow));
+  cholmod_dense rhs;
+  rhs.nrow = b.size();
+  rhs.ncol = 1;
+  rhs.nzmax = b.size();
+  rhs.d = b.size();
+  rhs.x = const_cast<double*>(b.data());
+  rhs.z = nullptr;
+  rhs.xtype = CHOLMOD_REAL;
+  rhs.dtype = CHOLMOD_DOUBLE;
+  // cholmod_solve2 reuses x, y, e between calls: no allocation after the first solve.
+  cholmod_solve2(CHOLMOD_A, m.factor, &rhs, nullptr, &m.x, nullptr, &m.y, &m.e, &m.common);
+  x.resize(b.size());
+  std::copy_n(static_cast<const double*>(m.x->x), b.size(), x.data());
+}
+
+// ---------------------------------------------------------------------------------------------
+
+FactorPcgResult FactorPcgSolver::Solve(const BlockSparseMatrix& a, const Eigen::VectorXd& b,
+                                       Eigen::VectorXd& x) {
+  FactorPcgResult result;
+  x.resize(b.size());
+  auto direct = [&]() {
+    result.refactorized = true;
+    if (!cholmod_.Factorize(a)) {
+      result.ok = false;
+      refactor_next_ = true;
+      return;
+    }
+    cholmod_.Solve(b, x);
+    refactor_next_ = false;
+  };
+  if (refactor_next_ || !cholmod_.has_factor()) {
+    direct();
+    return result;
+  }
+  ConjugateGradient::Operator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
+    a.Multiply(in, out);
+  };
+  ConjugateGradient::Operator pre = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
+    cholmod_.Solve(in, out);
+  };
+  cholmod_.Solve(b, x);  // the old factor's solution is the initial guess
+  CgOptions cg{options_.max_iterations, options_.tolerance, 1e-300};
+  const CgResult cg_result = cg_.Solve(op, pre, b, x, cg);
+  result.iterations = cg_result.iterations;
+  result.relative_residual = cg_result.relative_residual;
+  if (!cg_result.converged) {
+    direct();
+    return result;
+  }
+  if (cg_result.iterations >= options_.refactor_iterations) refactor_next_ = true;
+  return result;
+}
+
+}  // namespace pliant::fem

@@ -1,0 +1,136 @@
+#include "pliant/fem/soft_body.h"
+
+#include <algorithm>
+
+#include "pliant/core/error.h"
+#include "pliant/fem/mass.h"
+
+namespace pliant::fem {
+
+SoftBody::SoftBody(const TetMesh& mesh, const TetFemParameters& fem,
+                   const Eigen::VectorXd& node_mass)
+    : fem_(mesh, fem), data_(fem_.MakeData()) {
+  PLIANT_CHECK_INPUT(node_mass.size() == fem_.num_nodes(), core::SourceLocation{},
+                     "mass: ", node_mass.size(), " node masses, expected ", fem_.num_nodes());
+  PLIANT_CHECK_INPUT((node_mass.array() > 0).all(), core::SourceLocation{},
+                     "mass: every node mass must be positive (a node outside all tetrahedra?)");
+  mass_ = ExpandToDofs(node_mass);
+  pattern_ = BlockSparseMatrix::FromTetrahedra(fem_.num_nodes(), mesh.tetrahedra);
+  slots_ = fem_.ElementSlots(pattern_);
+  contact_nodes_.reserve(fem_.num_nodes());
+}
+
+void SoftBody::SetFixedNodes(const std::vector<int>& nodes) {
+  for (int i : nodes)
+    PLIANT_CHECK_INPUT(i >= 0 && i < num_nodes(), core::SourceLocation{},
+                       "FixedConstraint: index ", i, " out of range [0, ", num_nodes(), ")");
+  fixed_.clear();
+  for (int i : nodes)
+    for (int a = 0; a < 3; ++a) fixed_.push_back(3 * i + a);
+  std::sort(fixed_.begin(), fixed_.end());
+  fixed_.erase(std::unique(fixed_.begin(), fixed_.end()), fixed_.end());
+}
+
+void SoftBody::AddFixedDofs(const std::vector<int>& dofs) {
+  for (int d : dofs)
+    PLIANT_CHECK_INPUT(d >= 0 && d < num_dofs(), core::SourceLocation{},
+                       "PartialFixedConstraint: dof ", d, " out of range [0, ", num_dofs(), ")");
+  fixed_.insert(fixed_.end(), dofs.begin(), dofs.end());
+  std::sort(fixed_.begin(), fixed_.end());
+  fixed_.erase(std::unique(fixed_.begin(), fixed_.end()), fixed_.end());
+}
+
+void SoftBody::SetPointForces(std::vector<PointForce> forces) {
+  for (const PointForce& p : forces)
+    PLIANT_CHECK_INPUT(p.node >= 0 && p.node < num_nodes(), core::SourceLocation{},
+                       "ConstantForceField: index ", p.node, " out of range [0, ", num_nodes(),
+                       ")");
+  point_forces_ = std::move(forces);
+}
+
+void SoftBody::SetGravity(const Vec3& gravity, bool enabled) {
+  gravity_ = gravity;
+  gravity_enabled_ = enabled;
+}
+
+void SoftBody::SetPlane(std::optional<PenaltyPlane> plane) {
+  if (plane) {
+    PLIANT_CHECK_INPUT(plane->normal.norm() > 0 && plane->stiffness > 0, core::SourceLocation{},
+                       "PlaneContact: normal must be non-zero and stiffness = ", plane->stiffness,
+                       " positive");
+    plane->normal.normalize();
+  }
+  plane_ = plane;
+}
+
+Eigen::VectorXd SoftBody::ExternalLoad() const {
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(num_dofs());
+  if (gravity_enabled_)
+    for (int i = 0; i < num_nodes(); ++i) f.segment<3>(3 * i) = mass_[3 * i] * gravity_;
+  for (const PointForce& p : point_forces_) f.segment<3>(3 * p.node) += p.force;
+  return f;
+}
+
+SoftBodyState SoftBody::RestState() const {
+  return {fem_.rest_positions(), Eigen::VectorXd::Zero(num_dofs()), 0.0};
+}
+
+void SoftBody::ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
+  f.setZero();
+  fem_.AddForce(x, data_, f);
+  if (gravity_enabled_) {
+    for (int i = 0; i < num_nodes(); ++i) f.segment<3>(3 * i) += mass_[3 * i] * gravity_;
+  }
+  for (const PointForce& p : point_forces_) f.segment<3>(3 * p.node) += p.force;
+  contact_nodes_.clear();
+  contact_force_.setZero();
+  if (plane_) {
+    const Vec3& n = plane_->normal;
+    for (int i = 0; i < num_nodes(); ++i) {
+      const double depth = plane_->offset - n.dot(x.segment<3>(3 * i));
+      if (depth >= 0) {
+        const Vec3 fi = plane_->stiffness * depth * n;
+        f.segment<3>(3 * i) += fi;
+        contact_force_ += fi;
+        contact_nodes_.push_back(i);
+      }
+    }
+  }
+  num_contacts_ = static_cast<int>(contact_nodes_.size());
+  ProjectFixed(f);
+}
+
+void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseMatrix& a) const {
+  PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
+  a.SetZero();
+  fem_.AddStiffness(data_, kind, k_factor, slots_, a);
+  if (plane_) {
+    const Vec3& n = plane_->normal;
+    const Mat3 k = (k_factor * plane_->stiffness) * n * n.transpose();
+    for (int i : contact_nodes_) {
+      double* b = a.block(a.diagonal_block(i));
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) b[3 * r + c] += k(r, c);
+    }
+  }
+}
+
+void SoftBody::FinishSystem(double m_factor, BlockSparseMatrix& a) const {
+  if (m_factor != 0) {
+    for (int i = 0; i < num_nodes(); ++i) {
+      double* b = a.block(a.diagonal_block(i));
+      const double m = m_factor * mass_[3 * i];
+      b[0] += m;
+      b[4] += m;
+      b[8] += m;
+    }
+  }
+  a.ApplyFixedDofs(fixed_);
+}
+
+void SoftBody::ProjectFixed(Eigen::VectorXd& v) const {
+  for (int d : fixed_) v[d] = 0;
+}
+
+}  // namespace pliant::fem

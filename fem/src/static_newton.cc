@@ -1,0 +1,133 @@
+#include "pliant/fem/static_newton.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "pliant/core/error.h"
+
+namespace pliant::fem {
+
+std::string_view NewtonStatusName(NewtonStatus status) {
+  switch (status) {
+    case NewtonStatus::kConverged: return "converged";
+    case NewtonStatus::kMaxIterations: return "max_iterations";
+    case NewtonStatus::kLinearSolverFailed: return "linear_solver_failed";
+    case NewtonStatus::kDiverged: return "diverged";
+  }
+  return "?";
+}
+
+StaticNewtonSolver::StaticNewtonSolver(SoftBody& body, const StaticNewtonOptions& options)
+    : body_(body), options_(options), factor_pcg_(options.factor_pcg) {
+  PLIANT_CHECK_INPUT(options.max_iterations > 0 && options.force_tolerance > 0 &&
+                         options.displacement_tolerance > 0,
+                     core::SourceLocation{},
+                     "StaticSolver: maxIterations, forceTolerance and displacementTolerance must "
+                     "be positive");
+  const Eigen::VectorXd& rest = body.fem().rest_positions();
+  Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
+  for (int i = 0; i < body.num_nodes(); ++i) {
+    lo = lo.cwiseMin(rest.segment<3>(3 * i));
+    hi = hi.cwiseMax(rest.segment<3>(3 * i));
+  }
+  length_ = (hi - lo).norm();
+  k_ = body.MakeMatrix();
+  const int n = body.num_dofs();
+  f_.resize(n);
+  dx_.resize(n);
+  x_trial_.resize(n);
+  f_trial_.resize(n);
+}
+
+bool StaticNewtonSolver::SolveLinear(NewtonReport& report) {
+  // Assembles K at the last ComputeForce (the current iterate) and solves K dx = f.
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const TangentKind kind = attempt == 0 ? options_.tangent : TangentKind::kCorotational;
+    body_.AssembleStiffness(1.0, kind, k_);
+    body_.FinishSystem(0.0, k_);
+    dx_.setZero();
+    bool ok = false;
+    switch (options_.linear_solver) {
+      case LinearSolverKind::kCholmod:
+        ok = cholmod_.Factorize(k_);
+        ++report.refactorizations;
+        if (ok) cholmod_.Solve(f_, dx_);
+        break;
+      case LinearSolverKind::kFactorPcg: {
+        const FactorPcgResult r = factor_pcg_.Solve(k_, f_, dx_);
+        ok = r.ok;
+        report.linear_iterations += r.iterations;
+        report.refactorizations += r.refactorized;
+        break;
+      }
+      case LinearSolverKind::kCg: {
+        const CgResult r = cg_.Solve(k_, /*jacobi=*/true, f_, dx_, options_.cg);
+        ok = r.converged;
+        report.linear_iterations += r.iterations;
+        break;
+      }
+    }
+    if (ok && dx_.allFinite()) return true;
+    if (kind == TangentKind::kCorotational) return false;
+    ++report.tangent_fallbacks;
+  }
+  return false;
+}
+
+NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
+  const auto start = std::chrono::steady_clock::now();
+  NewtonReport report;
+  // Reference force: the external load (gravity + point loads) or, if larger (prescribed
+  // displacements, a start away from equilibrium), the initial residual.
+  double load = 0;
+  {
+    const Eigen::VectorXd f_ext = body_.ExternalLoad();
+    load = f_ext.norm();
+  }
+  body_.ComputeForce(state.x, f_);
+  double norm_f = f_.norm();
+  load = std::max(load, norm_f);
+  if (!(load > 0)) load = 1;
+  for (int it = 0; it < options_.max_iterations; ++it) {
+    report.iterations = it + 1;
+    if (!std::isfinite(norm_f)) {
+      report.status = NewtonStatus::kDiverged;
+      break;
+    }
+    if (!SolveLinear(report)) {
+      report.status = NewtonStatus::kLinearSolverFailed;
+      body_.ComputeForce(state.x, f_);
+      break;
+    }
+    double alpha = 1;
+    for (int ls = 0;; ++ls) {
+      x_trial_ = state.x + alpha * dx_;
+      body_.ComputeForce(x_trial_, f_trial_);
+      const double norm_trial = f_trial_.norm();
+      if (!options_.line_search || norm_trial <= (1 - 1e-4 * alpha) * norm_f ||
+          ls >= options_.max_line_search) {
+        norm_f = norm_trial;
+        break;
+      }
+      alpha *= 0.5;
+      ++report.line_search_cuts;
+    }
+    state.x = x_trial_;
+    std::swap(f_, f_trial_);
+    report.increment = alpha * dx_.lpNorm<Eigen::Infinity>() / length_;
+    report.residual = norm_f / load;
+    if (report.residual <= options_.force_tolerance &&
+        report.increment <= options_.displacement_tolerance) {
+      report.status = NewtonStatus::kConverged;
+      break;
+    }
+    if (it + 1 == options_.max_iterations) report.status = NewtonStatus::kMaxIterations;
+  }
+  report.residual = norm_f / load;
+  report.inverted_elements = body_.fem_data().num_inverted;
+  report.seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+}  // namespace pliant::fem

@@ -1,0 +1,333 @@
+#include "pliant/fem/tetrahedron_fem.h"
+
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Dense>
+#include <Eigen/SVD>
+
+#include "pliant/core/error.h"
+
+namespace pliant::fem {
+namespace {
+
+using Vec3Map = Eigen::Map<Vec3>;
+using ConstVec3Map = Eigen::Map<const Vec3>;
+using Grad = Eigen::Matrix<double, 3, 4>;
+
+// Shape gradients g_0..g_3 as columns.
+inline Grad Gradients(const TetElement& el) {
+  Grad g;
+  g.rightCols<3>() = el.dm_inv.transpose();
+  g.col(0) = -(g.col(1) + g.col(2) + g.col(3));
+  return g;
+}
+
+// SOFA's `large` frame: rows are the axes built from edges 01 and 02.
+inline bool EdgeFrame(const Vec3& e1, const Vec3& e2, Mat3* frame) {
+  const Vec3 z = e1.cross(e2);
+  const double zn = z.norm(), xn = e1.norm();
+  if (!(zn > 0) || !(xn > 0)) return false;
+  const Vec3 ex = e1 / xn, ez = z / zn;
+  frame->row(0) = ex;
+  frame->row(1) = ez.cross(ex);
+  frame->row(2) = ez;
+  return true;
+}
+
+inline void AddBlock(double* b, const Mat3& k) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) b[3 * r + c] += k(r, c);
+}
+
+// Adds the element block K_ab (a <= b locally) to the stored upper triangle: slot >= 0 is the
+// block (n_a, n_b) itself, ~slot the block (n_b, n_a) that holds its transpose.
+inline void AddElementBlock(BlockSparseMatrix& m, int slot, const Mat3& k) {
+  if (slot >= 0) {
+    AddBlock(m.block(slot), k);
+  } else {
+    double* b = m.block(~slot);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) b[3 * r + c] += k(c, r);
+  }
+}
+
+}  // namespace
+
+FemMethod ParseFemMethod(std::string_view name) {
+  if (name == "small") return FemMethod::kSmall;
+  if (name == "large") return FemMethod::kLarge;
+  if (name == "polar") return FemMethod::kPolar;
+  if (name == "svd") return FemMethod::kSvd;
+  throw core::InputError({}, core::StrCat("method = '", name,
+                                          "' is not one of small, large, polar, svd"));
+}
+
+std::string_view FemMethodName(FemMethod method) {
+  switch (method) {
+    case FemMethod::kSmall: return "small";
+    case FemMethod::kLarge: return "large";
+    case FemMethod::kPolar: return "polar";
+    case FemMethod::kSvd: return "svd";
+  }
+  return "?";
+}
+
+Mat3 PolarRotation(const Mat3& f) {
+  Mat3 x = f;
+  for (int it = 0; it < 40; ++it) {
+    const Mat3 x_inv = x.inverse();
+    // Frobenius scaling: fast initial convergence; gamma -> 1 at convergence.
+    const double gamma = std::sqrt(x_inv.norm() / x.norm());
+    const Mat3 next = 0.5 * (gamma * x + x_inv.transpose() / gamma);
+    const double change = (next - x).norm();
+    x = next;
+    if (change < 1e-14) break;
+  }
+  return x;
+}
+
+Mat3 InvertibleRotation(const Mat3& f, bool* inverted) {
+  Eigen::JacobiSVD<Mat3> svd(f, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 u = svd.matrixU();
+  const Mat3& v = svd.matrixV();
+  const bool flip = u.determinant() * v.determinant() < 0;
+  if (flip) u.col(2) *= -1;  // smallest singular value changes sign: R stays a rotation
+  if (inverted) *inverted = f.determinant() <= 0;
+  return u * v.transpose();
+}
+
+TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
+    : num_nodes_(static_cast<int>(mesh.points.size())), method_(p.method) {
+  const core::SourceLocation here{};
+  PLIANT_CHECK_INPUT(p.poisson_ratio > -1 && p.poisson_ratio < 0.5, here,
+                     "TetrahedronFEMForceField: poissonRatio = ", p.poisson_ratio,
+                     " must be in (-1, 0.5)");
+  PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), here, "TetrahedronFEMForceField: mesh has no "
+                     "tetrahedra");
+  const size_t nt = mesh.tetrahedra.size();
+  PLIANT_CHECK_INPUT(p.element_young_modulus.empty() || p.element_young_modulus.size() == nt,
+                     here, "TetrahedronFEMForceField: youngModulus has ",
+                     p.element_young_modulus.size(), " values, expected 1 or ", nt,
+                     " (one per tetrahedron)");
+  rest_.resize(3 * num_nodes_);
+  for (int i = 0; i < num_nodes_; ++i) rest_.segment<3>(3 * i) = mesh.points[i];
+  elements_.resize(nt);
+  const double nu = p.poisson_ratio;
+  for (size_t e = 0; e < nt; ++e) {
+    const Tetra& t = mesh.tetrahedra[e];
+    for (int a = 0; a < 4; ++a) {
+      PLIANT_CHECK_INPUT(t[a] >= 0 && t[a] < num_nodes_, here, "tetrahedron ", e,
+                         ": node index ", t[a], " out of range [0, ", num_nodes_, ")");
+    }
+    const double young = p.element_young_modulus.empty() ? p.young_modulus
+                                                         : p.element_young_modulus[e];
+    PLIANT_CHECK_INPUT(young > 0 && std::isfinite(young), here,
+                       "TetrahedronFEMForceField: youngModulus = ", young, " (tetrahedron ", e,
+                       ") must be positive");
+    const Vec3& x0 = mesh.points[t[0]];
+    Mat3 dm;
+    dm << mesh.points[t[1]] - x0, mesh.points[t[2]] - x0, mesh.points[t[3]] - x0;
+    const double det = dm.determinant();
+    const double scale = std::max({dm.col(0).norm(), dm.col(1).norm(), dm.col(2).norm()});
+    PLIANT_CHECK_INPUT(det > 1e-10 * scale * scale * scale, here, "tetrahedron ", e, " (nodes ",
+                       t[0], " ", t[1], " ", t[2], " ", t[3], ") is ",
+                       det < 0 ? "inverted" : "degenerate", ": signed volume = ", det / 6);
+    TetElement& el = elements_[e];
+    el.nodes = t;
+    el.dm_inv = dm.inverse();
+    el.volume = det / 6;
+    el.lambda = young * nu / ((1 + nu) * (1 - 2 * nu));
+    el.mu = young / (2 * (1 + nu));
+    if (!EdgeFrame(dm.col(0), dm.col(1), &el.rest_frame)) el.rest_frame.setIdentity();
+  }
+}
+
+TetFemData TetrahedronFem::MakeData() const {
+  TetFemData d;
+  d.rotation.assign(elements_.size(), Mat3::Identity());
+  d.stretch.assign(elements_.size(), Mat3::Identity());
+  d.inverted.assign(elements_.size(), 0);
+  return d;
+}
+
+void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
+                              Eigen::VectorXd& f) const {
+  PLIANT_ASSERT(x.size() == 3 * num_nodes_ && f.size() == 3 * num_nodes_);
+  PLIANT_ASSERT(data.rotation.size() == elements_.size());
+  const double* xp = x.data();
+  double* fp = f.data();
+  int num_inverted = 0;
+  const int ne = num_elements();
+  for (int e = 0; e < ne; ++e) {
+    const TetElement& el = elements_[e];
+    const ConstVec3Map x0(xp + 3 * el.nodes[0]);
+    Mat3 ds;
+    ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - x0;
+    ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - x0;
+    ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - x0;
+    const Mat3 F = ds * el.dm_inv;
+    Mat3& r = data.rotation[e];
+    const double det_f = F.determinant();
+    const bool inverted = !(det_f > 0);
+    switch (method_) {
+      case FemMethod::kSmall:
+        break;  // r stays identity
+      case FemMethod::kLarge: {
+        Mat3 frame;
+        if (EdgeFrame(ds.col(0), ds.col(1), &frame)) r.noalias() = frame.transpose() * el.rest_frame;
+        break;
+      }
+      case FemMethod::kPolar:
+        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotation(F);
+        break;
+      case FemMethod::kSvd:
+        r = InvertibleRotation(F, nullptr);
+        break;
+    }
+    num_inverted += inverted;
+    data.inverted[e] = inverted;
+    Mat3 rtf;
+    rtf.noalias() = r.transpose() * F;
+    Mat3 eps = 0.5 * (rtf + rtf.transpose());
+    if (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd) data.stretch[e] = eps;
+    eps.diagonal().array() -= 1.0;
+    Mat3 sigma = (2 * el.mu) * eps;
+    sigma.diagonal().array() += el.lambda * eps.trace();
+    Mat3 h;
+    h.noalias() = (r * sigma) * el.dm_inv.transpose();
+    h *= -el.volume;
+    Vec3Map(fp + 3 * el.nodes[1]) += h.col(0);
+    Vec3Map(fp + 3 * el.nodes[2]) += h.col(1);
+    Vec3Map(fp + 3 * el.nodes[3]) += h.col(2);
+    Vec3Map(fp + 3 * el.nodes[0]) -= h.col(0) + h.col(1) + h.col(2);
+  }
+  data.num_inverted = num_inverted;
+}
+
+std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
+    const BlockSparseMatrix& matrix) const {
+  PLIANT_ASSERT(matrix.num_block_rows() == num_nodes_);
+  std::vector<std::array<int, 16>> slots(elements_.size());
+  for (size_t e = 0; e < elements_.size(); ++e) {
+    for (int a = 0; a < 4; ++a) {
+      for (int b = 0; b < 4; ++b) {
+        const int na = elements_[e].nodes[a], nb = elements_[e].nodes[b];
+        const int k = na <= nb ? matrix.BlockIndex(na, nb) : matrix.BlockIndex(nb, na);
+        PLIANT_ASSERT(k >= 0, "matrix pattern lacks an element block");
+        slots[e][4 * a + b] = na <= nb ? k : ~k;
+      }
+    }
+  }
+  return slots;
+}
+
+void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
+                                  std::span<const std::array<int, 16>> slots,
+                                  BlockSparseMatrix& matrix) const {
+  PLIANT_ASSERT(slots.size() == elements_.size());
+  const bool exact = kind == TangentKind::kExact &&
+                     (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd);
+  const int ne = num_elements();
+  for (int e = 0; e < ne; ++e) {
+    const TetElement& el = elements_[e];
+    const Mat3& r = data.rotation[e];
+    const Grad g = Gradients(el);
+    const double v = el.volume * scale;
+    const std::array<int, 16>& slot = slots[e];
+    if (exact) {
+      const Mat3& s = data.stretch[e];
+      const double tr_s = s.trace();
+      Mat3 m = -s;
+      m.diagonal().array() += tr_s;
+      const double det_m = m.determinant();
+      // (tr S I - S) is singular only when two singular values sum to zero (flattened
+      // element); there the rotation derivative is undefined and is left out.
+      const bool has_dr = std::abs(det_m) > 1e-12 * std::pow(std::abs(tr_s) + 1e-300, 3);
+      const Mat3 m_inv = has_dr ? Mat3(m.inverse()) : Mat3::Zero();
+      const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
+      Eigen::Matrix<double, 3, 12> dp_g[4];  // dp_g[a].col(3 b + k) = dP(e_k g_b^T) g_a
+      for (int b = 0; b < 4; ++b) {
+        for (int k = 0; k < 3; ++k) {
+          const Vec3 rk = r.row(k).transpose();  // R^T e_k
+          Mat3 rtdf = rk * g.col(b).transpose();
+          const Mat3 skew = rtdf - rtdf.transpose();
+          const Vec3 w = m_inv * Vec3(skew(2, 1), skew(0, 2), skew(1, 0));
+          Mat3 wx;
+          wx << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
+          Mat3 dp = coef * (r * wx);
+          dp.row(k) += 2 * el.mu * g.col(b).transpose();
+          dp += (el.lambda * rk.dot(g.col(b))) * r;
+          for (int a = 0; a < 4; ++a) dp_g[a].col(3 * b + k) = dp * g.col(a);
+        }
+      }
+      for (int a = 0; a < 4; ++a)
+        for (int b = a; b < 4; ++b)
+          AddElementBlock(matrix, slot[4 * a + b], v * dp_g[a].middleCols<3>(3 * b));
+      continue;
+    }
+    // K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g.
+    Grad hh;
+    hh.noalias() = r * g;
+    const Eigen::Matrix4d c = g.transpose() * g;
+    for (int a = 0; a < 4; ++a) {
+      for (int b = a; b < 4; ++b) {
+        Mat3 k = (v * el.lambda) * hh.col(a) * hh.col(b).transpose() +
+                 (v * el.mu) * hh.col(b) * hh.col(a).transpose();
+        k.diagonal().array() += v * el.mu * c(a, b);
+        AddElementBlock(matrix, slot[4 * a + b], k);
+      }
+    }
+  }
+}
+
+void TetrahedronFem::AddStiffnessProduct(const TetFemData& data, double scale,
+                                         const Eigen::VectorXd& dx, Eigen::VectorXd& out) const {
+  PLIANT_ASSERT(dx.size() == 3 * num_nodes_ && out.size() == 3 * num_nodes_);
+  const double* xp = dx.data();
+  double* op = out.data();
+  const int ne = num_elements();
+  for (int e = 0; e < ne; ++e) {
+    const TetElement& el = elements_[e];
+    const Mat3& r = data.rotation[e];
+    const ConstVec3Map u0(xp + 3 * el.nodes[0]);
+    Mat3 ds;
+    ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - u0;
+    ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - u0;
+    ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - u0;
+    Mat3 rtdf;
+    rtdf.noalias() = r.transpose() * (ds * el.dm_inv);
+    const Mat3 eps = 0.5 * (rtdf + rtdf.transpose());
+    Mat3 sigma = (2 * el.mu) * eps;
+    sigma.diagonal().array() += el.lambda * eps.trace();
+    Mat3 h;
+    h.noalias() = (r * sigma) * el.dm_inv.transpose();
+    h *= el.volume * scale;
+    Vec3Map(op + 3 * el.nodes[1]) += h.col(0);
+    Vec3Map(op + 3 * el.nodes[2]) += h.col(1);
+    Vec3Map(op + 3 * el.nodes[3]) += h.col(2);
+    Vec3Map(op + 3 * el.nodes[0]) -= h.col(0) + h.col(1) + h.col(2);
+  }
+}
+
+double TetrahedronFem::Energy(const Eigen::VectorXd& x) const {
+  if (method_ == FemMethod::kLarge) return std::numeric_limits<double>::quiet_NaN();
+  double energy = 0;
+  for (const TetElement& el : elements_) {
+    const Vec3 x0 = x.segment<3>(3 * el.nodes[0]);
+    Mat3 ds;
+    ds << x.segment<3>(3 * el.nodes[1]) - x0, x.segment<3>(3 * el.nodes[2]) - x0,
+        x.segment<3>(3 * el.nodes[3]) - x0;
+    const Mat3 F = ds * el.dm_inv;
+    Mat3 r = Mat3::Identity();
+    if (method_ == FemMethod::kPolar)
+      r = F.determinant() > 0 ? PolarRotation(F) : InvertibleRotation(F, nullptr);
+    if (method_ == FemMethod::kSvd) r = InvertibleRotation(F, nullptr);
+    const Mat3 rtf = r.transpose() * F;
+    Mat3 eps = 0.5 * (rtf + rtf.transpose()) - Mat3::Identity();
+    energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * eps.trace() * eps.trace());
+  }
+  return energy;
+}
+
+}  // namespace pliant::fem

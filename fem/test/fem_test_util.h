@@ -1,0 +1,51 @@
+// Helpers shared by the fem tests.
+#pragma once
+
+#include <algorithm>
+#include <functional>
+#include <map>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "pliant/fem/boundary_conditions.h"
+#include "pliant/fem/tet_mesh.h"
+
+namespace pliant::fem::testing {
+
+/// Consistent nodal loads of a uniform traction t (force per area) on the boundary faces whose
+/// three nodes satisfy `on_face`: each triangle of area A gives A t / 3 to each vertex, which is
+/// exact for linear triangles.
+inline std::vector<PointForce> TractionLoads(const TetMesh& mesh,
+                                             const std::function<bool(const Vec3&)>& on_face,
+                                             const Vec3& traction) {
+  std::map<std::array<int, 3>, int> faces;
+  for (const Tetra& t : mesh.tetrahedra) {
+    for (int skip = 0; skip < 4; ++skip) {
+      std::array<int, 3> f;
+      int k = 0;
+      for (int a = 0; a < 4; ++a)
+        if (a != skip) f[k++] = t[a];
+      std::sort(f.begin(), f.end());
+      ++faces[f];
+    }
+  }
+  std::map<int, Vec3> load;
+  for (const auto& [f, count] : faces) {
+    if (count != 1) continue;
+    if (!on_face(mesh.points[f[0]]) || !on_face(mesh.points[f[1]]) || !on_face(mesh.points[f[2]]))
+      continue;
+    const double area = 0.5 * (mesh.points[f[1]] - mesh.points[f[0]])
+                                  .cross(mesh.points[f[2]] - mesh.points[f[0]])
+                                  .norm();
+    for (int a : f) {
+      auto [it, inserted] = load.try_emplace(a, Vec3::Zero());
+      it->second += area / 3 * traction;
+    }
+  }
+  std::vector<PointForce> out;
+  for (const auto& [node, f] : load) out.push_back({node, f});
+  return out;
+}
+
+}  // namespace pliant::fem::testing
