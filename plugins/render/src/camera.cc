@@ -7,8 +7,8 @@ namespace pliant::render {
 Intrinsics Intrinsics::FromVerticalFov(int width, int height, double fov_y) {
   PLIANT_CHECK_INPUT(std::isfinite(fov_y) && fov_y > 0.0 && fov_y < M_PI, core::SourceLocation{},
                      "Intrinsics: vertical field of view = ", fov_y, " rad must be in (0, pi)");
-  PLIANT_CHECK_INPUT(width > 0 && height > 0, core::SourceLocation{},
-                     "Intrinsics: image size ", width, "x", height, " must be positive");
+  PLIANT_CHECK_INPUT(width > 0 && height > 0, core::SourceLocation{}, "Intrinsics: image size ",
+                     width, "x", height, " must be positive");
   Intrinsics k;
   k.width = width;
   k.height = height;
@@ -25,10 +25,9 @@ void ValidateIntrinsics(const Intrinsics& k, const core::SourceLocation& where) 
   PLIANT_CHECK_INPUT(std::isfinite(k.fy) && k.fy > 0.0, where, "Camera: fy = ", k.fy,
                      " must be a positive focal length in pixels");
   PLIANT_CHECK_INPUT(std::isfinite(k.cx) && std::isfinite(k.cy), where,
-                     "Camera: principal point (cx, cy) = (", k.cx, ", ", k.cy,
-                     ") must be finite");
-  PLIANT_CHECK_INPUT(k.width >= 1 && k.height >= 1 && k.width <= 16384 && k.height <= 16384,
-                     where, "Camera: image size ", k.width, "x", k.height,
+                     "Camera: principal point (cx, cy) = (", k.cx, ", ", k.cy, ") must be finite");
+  PLIANT_CHECK_INPUT(k.width >= 1 && k.height >= 1 && k.width <= 16384 && k.height <= 16384, where,
+                     "Camera: image size ", k.width, "x", k.height,
                      " must be between 1x1 and 16384x16384 pixels");
 }
 
@@ -38,9 +37,10 @@ void ValidatePose(const Eigen::Isometry3d& X_WC, const core::SourceLocation& whe
   const Eigen::Matrix3d R = X_WC.linear();
   PLIANT_CHECK_INPUT(X_WC.matrix().allFinite(), where, "Camera: pose has non-finite entries");
   const double orthogonality = (R.transpose() * R - Eigen::Matrix3d::Identity()).norm();
-  PLIANT_CHECK_INPUT(orthogonality < 1e-6 && R.determinant() > 0.0, where,
-                     "Camera: pose rotation must be orthonormal with determinant +1 (|R^T R - I| = ",
-                     orthogonality, ", det R = ", R.determinant(), ")");
+  PLIANT_CHECK_INPUT(
+      orthogonality < 1e-6 && R.determinant() > 0.0, where,
+      "Camera: pose rotation must be orthonormal with determinant +1 (|R^T R - I| = ",
+      orthogonality, ", det R = ", R.determinant(), ")");
 }
 
 }  // namespace
@@ -57,15 +57,15 @@ Camera::Camera(const Intrinsics& intrinsics, const Eigen::Isometry3d& X_WC, Clip
 }
 
 Camera Camera::LookAt(const Intrinsics& intrinsics, const Eigen::Vector3d& eye_W,
-                      const Eigen::Vector3d& target_W, const Eigen::Vector3d& up_W,
-                      ClipRange clip, const core::SourceLocation& where) {
+                      const Eigen::Vector3d& target_W, const Eigen::Vector3d& up_W, ClipRange clip,
+                      const core::SourceLocation& where) {
   const Eigen::Vector3d forward = target_W - eye_W;
   PLIANT_CHECK_INPUT(forward.allFinite() && forward.norm() > 1e-12, where,
                      "Camera: look-at eye and target must be distinct finite points");
   const Eigen::Vector3d z = forward.normalized();
   const Eigen::Vector3d right = z.cross(up_W);
-  PLIANT_CHECK_INPUT(up_W.allFinite() && right.norm() > 1e-9 * up_W.norm() && up_W.norm() > 0, where,
-                     "Camera: look-at up vector (", up_W.transpose(),
+  PLIANT_CHECK_INPUT(up_W.allFinite() && right.norm() > 1e-9 * up_W.norm() && up_W.norm() > 0,
+                     where, "Camera: look-at up vector (", up_W.transpose(),
                      ") must be nonzero and not parallel to the view direction");
   const Eigen::Vector3d x = right.normalized();
   const Eigen::Vector3d y = z.cross(x);  // points down in the image

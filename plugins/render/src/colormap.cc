@@ -28,8 +28,8 @@ ColorMap ParseColorMap(std::string_view name, const core::SourceLocation& where)
   if (name == "viridis") return ColorMap::kViridis;
   if (name == "jet") return ColorMap::kJet;
   if (name == "gray") return ColorMap::kGray;
-  throw core::InputError(where, core::StrCat("unknown colour map '", name,
-                                             "' (choices: viridis, jet, gray)"));
+  throw core::InputError(
+      where, core::StrCat("unknown colour map '", name, "' (choices: viridis, jet, gray)"));
 }
 
 std::string_view ColorMapName(ColorMap map) {

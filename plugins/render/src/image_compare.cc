@@ -11,11 +11,11 @@ namespace pliant::render {
 
 ImageComparison CompareImages(const Image8& actual, const Image8& expected,
                               const CompareOptions& options) {
-  PLIANT_CHECK_INPUT(options.per_pixel_threshold >= 0 && options.max_differing_fraction >= 0.0 &&
-                         options.max_differing_fraction <= 1.0,
-                     core::SourceLocation{}, "CompareImages: per_pixel_threshold = ",
-                     options.per_pixel_threshold, " must be >= 0 and max_differing_fraction = ",
-                     options.max_differing_fraction, " in [0, 1]");
+  PLIANT_CHECK_INPUT(
+      options.per_pixel_threshold >= 0 && options.max_differing_fraction >= 0.0 &&
+          options.max_differing_fraction <= 1.0,
+      core::SourceLocation{}, "CompareImages: per_pixel_threshold = ", options.per_pixel_threshold,
+      " must be >= 0 and max_differing_fraction = ", options.max_differing_fraction, " in [0, 1]");
   ImageComparison result;
   std::ostringstream summary;
   result.same_shape = actual.width == expected.width && actual.height == expected.height &&
@@ -52,10 +52,10 @@ ImageComparison CompareImages(const Image8& actual, const Image8& expected,
   }
   result.differing_fraction = double(result.differing_pixels) / double(n);
   result.passed = result.differing_fraction <= options.max_differing_fraction;
-  summary << result.differing_pixels << " of " << n << " pixels (" << 100.0 * result.differing_fraction
-          << "%) differ by more than " << options.per_pixel_threshold << " (allowed "
-          << 100.0 * options.max_differing_fraction << "%), max difference "
-          << result.max_difference;
+  summary << result.differing_pixels << " of " << n << " pixels ("
+          << 100.0 * result.differing_fraction << "%) differ by more than "
+          << options.per_pixel_threshold << " (allowed " << 100.0 * options.max_differing_fraction
+          << "%), max difference " << result.max_difference;
   result.summary = summary.str();
   return result;
 }

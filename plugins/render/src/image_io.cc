@@ -122,11 +122,11 @@ bool ReadRows(std::FILE* file, int transform, PngHeader* header, unsigned char**
 }  // namespace
 
 void WritePng(const std::string& path, const Image8& image) {
-  PLIANT_CHECK_INPUT(image.width >= 1 && image.height >= 1 &&
-                         image.pixels.size() ==
-                             std::size_t(image.width) * image.height * image.channels,
-                     At(path), "WritePng: image of ", image.width, "x", image.height, "x",
-                     image.channels, " has ", image.pixels.size(), " bytes");
+  PLIANT_CHECK_INPUT(
+      image.width >= 1 && image.height >= 1 &&
+          image.pixels.size() == std::size_t(image.width) * image.height * image.channels,
+      At(path), "WritePng: image of ", image.width, "x", image.height, "x", image.channels, " has ",
+      image.pixels.size(), " bytes");
   const int color_type = image.channels == 1   ? PNG_COLOR_TYPE_GRAY
                          : image.channels == 3 ? PNG_COLOR_TYPE_RGB
                          : image.channels == 4 ? PNG_COLOR_TYPE_RGBA
@@ -139,11 +139,11 @@ void WritePng(const std::string& path, const Image8& image) {
     rows[j] = const_cast<png_bytep>(image.at(0, j));
   }
   PngError error;
-  const bool ok = WriteRows(file.get(), image.width, image.height, color_type, 8, rows.data(),
-                            &error);
+  const bool ok =
+      WriteRows(file.get(), image.width, image.height, color_type, 8, rows.data(), &error);
   PLIANT_CHECK_INPUT(ok, At(path), "cannot write PNG: ", error.message);
-  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path), "cannot write PNG: ",
-                     std::strerror(errno));
+  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path),
+                     "cannot write PNG: ", std::strerror(errno));
 }
 
 Image8 ReadPng(const std::string& path) {
@@ -191,8 +191,8 @@ void WriteDepthPngMillimetres(const std::string& path, const DepthImage& depth) 
   const bool ok = WriteRows(file.get(), depth.width, depth.height, PNG_COLOR_TYPE_GRAY, 16,
                             rows.data(), &error);
   PLIANT_CHECK_INPUT(ok, At(path), "cannot write depth PNG: ", error.message);
-  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path), "cannot write depth PNG: ",
-                     std::strerror(errno));
+  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path),
+                     "cannot write depth PNG: ", std::strerror(errno));
 }
 
 DepthImage ReadDepthPngMillimetres(const std::string& path) {
@@ -215,8 +215,8 @@ DepthImage ReadDepthPngMillimetres(const std::string& path) {
 void WritePfm(const std::string& path, const DepthImage& depth) {
   PLIANT_CHECK_INPUT(depth.width >= 1 && depth.height >= 1 &&
                          depth.metres.size() == std::size_t(depth.width) * depth.height,
-                     At(path), "WritePfm: depth image of ", depth.width, "x", depth.height,
-                     " has ", depth.metres.size(), " values");
+                     At(path), "WritePfm: depth image of ", depth.width, "x", depth.height, " has ",
+                     depth.metres.size(), " values");
   static_assert(sizeof(float) == 4);
   std::ofstream out(path, std::ios::binary);
   PLIANT_CHECK_INPUT(out.good(), At(path), "cannot open PFM for writing: ", std::strerror(errno));

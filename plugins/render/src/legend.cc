@@ -77,8 +77,7 @@ std::string Label(double value) {
 
 }  // namespace
 
-void DrawLegend(Image8& image, ColorMap map, double min, double max,
-                const LegendOptions& options) {
+void DrawLegend(Image8& image, ColorMap map, double min, double max, const LegendOptions& options) {
   PLIANT_CHECK_INPUT(image.channels == 3 || image.channels == 4, core::SourceLocation{},
                      "DrawLegend: image must have 3 or 4 channels, got ", image.channels);
   const int scale = std::max(1, image.height / 240);

@@ -24,7 +24,8 @@ TriangleMesh LoadTriangleMesh(const std::string& path, double scale) {
     const aiMesh* mesh = scene->mMeshes[m];
     if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
     vertex_total += mesh->mNumVertices;
-    for (unsigned f = 0; f < mesh->mNumFaces; ++f) triangle_total += mesh->mFaces[f].mNumIndices == 3;
+    for (unsigned f = 0; f < mesh->mNumFaces; ++f)
+      triangle_total += mesh->mFaces[f].mNumIndices == 3;
   }
   PLIANT_CHECK_INPUT(triangle_total > 0, where, "mesh file has no triangles");
   TriangleMesh out;

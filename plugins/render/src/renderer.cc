@@ -2,9 +2,9 @@
 
 // libOSMesa exports every OpenGL entry point itself, so prototypes are all we need.
 #define GL_GLEXT_PROTOTYPES 1
-#include <GL/osmesa.h>
 #include <GL/gl.h>
 #include <GL/glext.h>
+#include <GL/osmesa.h>
 
 #include <algorithm>
 #include <array>
@@ -149,24 +149,22 @@ void Validate(const Scene& scene) {
   }
   for (std::size_t s = 0; s < scene.spheres.size(); ++s) {
     const Sphere& sphere = scene.spheres[s];
-    PLIANT_CHECK_INPUT(std::isfinite(sphere.radius) && sphere.radius > 0.0 &&
-                           sphere.center_W.allFinite(),
-                       NoLocation(), "Sphere ", s, ": radius = ", sphere.radius,
-                       " must be positive and the centre finite");
+    PLIANT_CHECK_INPUT(
+        std::isfinite(sphere.radius) && sphere.radius > 0.0 && sphere.center_W.allFinite(),
+        NoLocation(), "Sphere ", s, ": radius = ", sphere.radius,
+        " must be positive and the centre finite");
   }
   for (std::size_t a = 0; a < scene.arrows.size(); ++a) {
     const Arrow& arrow = scene.arrows[a];
-    PLIANT_CHECK_INPUT(arrow.tail_W.allFinite() && arrow.vector_W.allFinite() &&
-                           arrow.vector_W.norm() > 0.0,
-                       NoLocation(), "Arrow ", a, ": vector must be finite and nonzero");
-    PLIANT_CHECK_INPUT(std::isfinite(arrow.shaft_radius) && arrow.shaft_radius > 0.0,
-                       NoLocation(), "Arrow ", a, ": shaft_radius = ", arrow.shaft_radius,
-                       " must be positive");
+    PLIANT_CHECK_INPUT(
+        arrow.tail_W.allFinite() && arrow.vector_W.allFinite() && arrow.vector_W.norm() > 0.0,
+        NoLocation(), "Arrow ", a, ": vector must be finite and nonzero");
+    PLIANT_CHECK_INPUT(std::isfinite(arrow.shaft_radius) && arrow.shaft_radius > 0.0, NoLocation(),
+                       "Arrow ", a, ": shaft_radius = ", arrow.shaft_radius, " must be positive");
   }
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const MeshInstance& instance = scene.meshes[m];
-    PLIANT_CHECK_INPUT(instance.mesh != nullptr, NoLocation(), "MeshInstance ", m,
-                       ": has no mesh");
+    PLIANT_CHECK_INPUT(instance.mesh != nullptr, NoLocation(), "MeshInstance ", m, ": has no mesh");
     const std::string what = core::StrCat("MeshInstance ", m);
     ValidateTriangles(instance.mesh->vertices_B, instance.mesh->triangles, what.c_str());
     PLIANT_CHECK_INPUT(instance.mesh->normals_B.rows() == 0 ||
@@ -181,9 +179,9 @@ void Validate(const Scene& scene) {
   }
   for (std::size_t p = 0; p < scene.planes.size(); ++p) {
     const SupportPlane& plane = scene.planes[p];
-    PLIANT_CHECK_INPUT(plane.point_W.allFinite() && plane.normal_W.allFinite() &&
-                           plane.normal_W.norm() > 1e-12,
-                       NoLocation(), "SupportPlane ", p, ": point and nonzero normal required");
+    PLIANT_CHECK_INPUT(
+        plane.point_W.allFinite() && plane.normal_W.allFinite() && plane.normal_W.norm() > 1e-12,
+        NoLocation(), "SupportPlane ", p, ": point and nonzero normal required");
     PLIANT_CHECK_INPUT(plane.half_size > 0.0 && plane.cell_size > 0.0 &&
                            plane.half_size / plane.cell_size <= 1000.0,
                        NoLocation(), "SupportPlane ", p, ": half_size = ", plane.half_size,
@@ -205,8 +203,8 @@ struct Renderer::Impl {
   std::array<GLuint, 3> colormap_textures{};
 
   int fb_width = 0, fb_height = 0;
-  GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;            // multisampled colour pass
-  GLuint color_fbo = 0, color_rb = 0, color_depth = 0;      // single-sample / resolve target
+  GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;        // multisampled colour pass
+  GLuint color_fbo = 0, color_rb = 0, color_depth = 0;  // single-sample / resolve target
   GLuint geo_fbo = 0, geo_depth_rb = 0, geo_id_rb = 0, geo_zbuffer = 0;  // depth + IDs
 
   void MakeCurrent() {
@@ -273,8 +271,8 @@ struct Renderer::Impl {
   void DeleteFramebuffers() {
     const GLuint fbos[3] = {ms_fbo, color_fbo, geo_fbo};
     glDeleteFramebuffers(3, fbos);
-    const GLuint rbs[7] = {ms_color, ms_depth, color_rb, color_depth, geo_depth_rb, geo_id_rb,
-                           geo_zbuffer};
+    const GLuint rbs[7] = {ms_color,     ms_depth,  color_rb,   color_depth,
+                           geo_depth_rb, geo_id_rb, geo_zbuffer};
     glDeleteRenderbuffers(7, rbs);
     ms_fbo = ms_color = ms_depth = color_fbo = color_rb = color_depth = 0;
     geo_fbo = geo_depth_rb = geo_id_rb = geo_zbuffer = 0;
@@ -314,8 +312,8 @@ struct Renderer::Impl {
   }
 
   // Uploads `mesh` and draws it with the bound program. `X_CO` maps object to camera frame.
-  void Draw(const CpuMesh& mesh, const Eigen::Isometry3d& X_CO, GLuint program,
-            const Color& color, bool points) {
+  void Draw(const CpuMesh& mesh, const Eigen::Isometry3d& X_CO, GLuint program, const Color& color,
+            bool points) {
     if (mesh.vertex_count() == 0) return;
     const Eigen::Matrix4f camera_from_object = ToFloat(X_CO.matrix());
     const Eigen::Matrix3f normal_matrix = X_CO.linear().inverse().transpose().cast<float>();
@@ -357,8 +355,7 @@ struct Renderer::Impl {
   void SetCommonUniforms(GLuint program, const Camera& camera) {
     glUseProgram(program);
     const Eigen::Matrix4f P = ToFloat(camera.ClipFromCamera());
-    glUniformMatrix4fv(glGetUniformLocation(program, "u_clip_from_camera"), 1, GL_FALSE,
-                       P.data());
+    glUniformMatrix4fv(glGetUniformLocation(program, "u_clip_from_camera"), 1, GL_FALSE, P.data());
     glUniform1f(glGetUniformLocation(program, "u_point_size"), 1.0f);
   }
 
@@ -395,8 +392,7 @@ struct Renderer::Impl {
     }
     for (std::size_t s = 0; s < scene.surfaces.size(); ++s) {
       surface_hook(s);
-      Draw(internal::SurfaceMesh(scene.surfaces[s]), X_CW, program, scene.surfaces[s].color,
-           false);
+      Draw(internal::SurfaceMesh(scene.surfaces[s]), X_CW, program, scene.surfaces[s].color, false);
     }
     surface_hook(scene.surfaces.size());  // "no surface": reset per-surface state
     lit(false);
@@ -568,15 +564,13 @@ DepthImage Renderer::RenderDepth(const Scene& scene, const Camera& camera) {
 }
 
 Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
-                                      std::size_t surface_index,
-                                      const VisibilityOptions& options) {
+                                      std::size_t surface_index, const VisibilityOptions& options) {
   PLIANT_CHECK_INPUT(surface_index < scene.surfaces.size(), NoLocation(),
-                     "RenderVisibility: surface index ", surface_index, " out of range (the scene has ",
-                     scene.surfaces.size(), " surfaces)");
-  PLIANT_CHECK_INPUT(options.depth_tolerance >= 0.0 && options.neighbourhood_px >= 0,
-                     NoLocation(), "RenderVisibility: depth_tolerance = ",
-                     options.depth_tolerance, " and neighbourhood_px = ",
-                     options.neighbourhood_px, " must be >= 0");
+                     "RenderVisibility: surface index ", surface_index,
+                     " out of range (the scene has ", scene.surfaces.size(), " surfaces)");
+  PLIANT_CHECK_INPUT(options.depth_tolerance >= 0.0 && options.neighbourhood_px >= 0, NoLocation(),
+                     "RenderVisibility: depth_tolerance = ", options.depth_tolerance,
+                     " and neighbourhood_px = ", options.neighbourhood_px, " must be >= 0");
   Visibility result;
   std::vector<std::uint32_t> ids;
   impl_->RenderGeometry(scene, camera, surface_index, &result.depth, &ids);

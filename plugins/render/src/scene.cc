@@ -30,8 +30,8 @@ void ValidateTriangles(const Vertices& vertices, const Triangles& triangles, con
   const Eigen::Index n = vertices.rows();
   for (Eigen::Index f = 0; f < triangles.rows(); ++f) {
     for (int k = 0; k < 3; ++k) {
-      PLIANT_CHECK_INPUT(triangles(f, k) >= 0 && triangles(f, k) < n, where, what, ": triangle ",
-                         f, " has vertex index ", triangles(f, k), ", expected 0 <= index < ", n,
+      PLIANT_CHECK_INPUT(triangles(f, k) >= 0 && triangles(f, k) < n, where, what, ": triangle ", f,
+                         " has vertex index ", triangles(f, k), ", expected 0 <= index < ", n,
                          " (the vertex count)");
     }
   }
@@ -78,9 +78,9 @@ void TriangleSurface::SetScalarField(Eigen::VectorXd values, ColorMap map, Scala
 
 Arrow Arrow::ForForce(const Eigen::Vector3d& point_W, const Eigen::Vector3d& force_W,
                       double metres_per_newton, double shaft_radius, Color color) {
-  PLIANT_CHECK_INPUT(std::isfinite(metres_per_newton) && metres_per_newton > 0.0,
-                     core::SourceLocation{}, "Arrow::ForForce: metres_per_newton = ",
-                     metres_per_newton, " must be positive");
+  PLIANT_CHECK_INPUT(
+      std::isfinite(metres_per_newton) && metres_per_newton > 0.0, core::SourceLocation{},
+      "Arrow::ForForce: metres_per_newton = ", metres_per_newton, " must be positive");
   Arrow arrow;
   arrow.vector_W = force_W * metres_per_newton;
   arrow.tail_W = point_W - arrow.vector_W;

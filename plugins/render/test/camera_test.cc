@@ -25,7 +25,7 @@ std::string ErrorOf(const std::function<void()>& f) {
   return "(no error)";
 }
 
-TEST(Camera, ClipMatrixAgreesWithPinholeProjection) {
+TEST(RenderCamera, ClipMatrixAgreesWithPinholeProjection) {
   const Camera camera(MakeIntrinsics(), Eigen::Isometry3d::Identity(), {0.05, 20.0});
   const Eigen::Matrix4d P = camera.ClipFromCamera();
   for (const Eigen::Vector3d& p : {Eigen::Vector3d(0.1, -0.2, 1.3), Eigen::Vector3d(-0.4, 0.3, 0.7),
@@ -48,13 +48,13 @@ TEST(Camera, ClipMatrixAgreesWithPinholeProjection) {
   EXPECT_NEAR(at_far.z() / at_far.w(), 1.0, 1e-12);
 }
 
-TEST(Camera, UnprojectInvertsProject) {
+TEST(RenderCamera, UnprojectInvertsProject) {
   const Camera camera(MakeIntrinsics(), Eigen::Isometry3d::Identity());
   const Eigen::Vector3d p(0.12, -0.07, 0.9);
   EXPECT_TRUE(camera.Unproject(camera.Project(p), p.z()).isApprox(p, 1e-12));
 }
 
-TEST(Camera, LookAtPointsOpticalAxisAtTargetWithUpUp) {
+TEST(RenderCamera, LookAtPointsOpticalAxisAtTargetWithUpUp) {
   const Eigen::Vector3d eye(1.0, 0.5, 0.8), target(0.0, 0.0, 0.1);
   const Camera camera = Camera::LookAt(MakeIntrinsics(), eye, target);
   const Eigen::Vector2d c = camera.ProjectWorld(target);
@@ -69,15 +69,15 @@ TEST(Camera, LookAtPointsOpticalAxisAtTargetWithUpUp) {
   EXPECT_TRUE(camera.X_WC().translation().isApprox(eye));
 }
 
-TEST(Camera, LookAtAlongWorldXHasRightAsMinusY) {
+TEST(RenderCamera, LookAtAlongWorldXHasRightAsMinusY) {
   // Looking along +x with z up: image right is world -y, image down is world -z.
-  const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d::Zero(),
-                                       Eigen::Vector3d(1, 0, 0));
+  const Camera camera =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d::Zero(), Eigen::Vector3d(1, 0, 0));
   EXPECT_TRUE(camera.X_WC().linear().col(0).isApprox(Eigen::Vector3d(0, -1, 0)));
   EXPECT_TRUE(camera.X_WC().linear().col(1).isApprox(Eigen::Vector3d(0, 0, -1)));
 }
 
-TEST(Camera, WorldFromCameraMatrixIsThePose) {
+TEST(RenderCamera, WorldFromCameraMatrixIsThePose) {
   Eigen::Matrix4d X = Eigen::Matrix4d::Identity();
   X.topLeftCorner<3, 3>() = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
   X.topRightCorner<3, 1>() << 0.1, 0.2, 0.3;
@@ -89,7 +89,7 @@ TEST(Camera, WorldFromCameraMatrixIsThePose) {
   EXPECT_NEAR(uv.y(), 250.75, 1e-9);
 }
 
-TEST(Camera, FromVerticalFov) {
+TEST(RenderCamera, FromVerticalFov) {
   const Intrinsics k = Intrinsics::FromVerticalFov(640, 480, M_PI / 2);
   EXPECT_NEAR(k.fy, 240.0, 1e-9);
   EXPECT_EQ(k.fx, k.fy);
@@ -97,18 +97,21 @@ TEST(Camera, FromVerticalFov) {
   EXPECT_EQ(k.cy, 239.5);
 }
 
-TEST(Camera, BadInputsGiveClearErrors) {
+TEST(RenderCamera, BadInputsGiveClearErrors) {
   Intrinsics k = MakeIntrinsics();
   k.fx = 0.0;
-  EXPECT_NE(ErrorOf([&] { Camera(k, Eigen::Isometry3d::Identity()); }).find("fx = 0 must be a positive focal length"),
+  EXPECT_NE(ErrorOf([&] {
+              Camera(k, Eigen::Isometry3d::Identity());
+            }).find("fx = 0 must be a positive focal length"),
             std::string::npos);
   k = MakeIntrinsics();
   k.fy = -3;
   EXPECT_NE(ErrorOf([&] { ValidateIntrinsics(k); }).find("fy = -3"), std::string::npos);
   k = MakeIntrinsics();
   k.width = 0;
-  EXPECT_NE(ErrorOf([&] { ValidateIntrinsics(k, {"scene.xml", 12}); })
-                .find("scene.xml:12: error: Camera: image size 0x480"),
+  EXPECT_NE(ErrorOf([&] {
+              ValidateIntrinsics(k, {"scene.xml", 12});
+            }).find("scene.xml:12: error: Camera: image size 0x480"),
             std::string::npos);
   k = MakeIntrinsics();
   k.cx = std::nan("");
@@ -117,8 +120,9 @@ TEST(Camera, BadInputsGiveClearErrors) {
   scaled.linear() *= 2.0;
   EXPECT_NE(ErrorOf([&] { Camera(MakeIntrinsics(), scaled); }).find("orthonormal"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { Camera(MakeIntrinsics(), Eigen::Isometry3d::Identity(), {0.0, 1.0}); })
-                .find("0 < near < far"),
+  EXPECT_NE(ErrorOf([&] {
+              Camera(MakeIntrinsics(), Eigen::Isometry3d::Identity(), {0.0, 1.0});
+            }).find("0 < near < far"),
             std::string::npos);
   EXPECT_NE(ErrorOf([&] {
               Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 1));

@@ -56,7 +56,7 @@ void ExpectPlaneDepth(const Camera& camera, const Eigen::Vector3d& point_W,
   EXPECT_LT(worst, 1e-5) << "metres: eye-space z should be exact up to float rounding";
 }
 
-TEST(Depth, FrontoParallelPlaneAtKnownDistance) {
+TEST(RenderDepth, FrontoParallelPlaneAtKnownDistance) {
   // Camera at the origin looking along world -z at the plane z = -0.8.
   Eigen::Isometry3d X_WC = Eigen::Isometry3d::Identity();
   X_WC.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).matrix();
@@ -64,7 +64,7 @@ TEST(Depth, FrontoParallelPlaneAtKnownDistance) {
   ExpectPlaneDepth(camera, Eigen::Vector3d(0, 0, -0.8), Eigen::Vector3d::UnitZ());
 }
 
-TEST(Depth, TiltedPlaneFromGeneralPose) {
+TEST(RenderDepth, TiltedPlaneFromGeneralPose) {
   // A steep (60 degree) tilt: depth changes by ~3 mm per pixel, so a half-pixel error in the
   // pixel-centre convention would exceed the 1 mm tolerance.
   const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.3, -0.2, 0.9),
@@ -78,11 +78,11 @@ TEST(Depth, TiltedPlaneFromGeneralPose) {
   ExpectPlaneDepth(camera, Eigen::Vector3d(0.05, 0.1, 0.0), normal);
 }
 
-TEST(Depth, BackgroundIsZero) {
+TEST(RenderDepth, BackgroundIsZero) {
   Scene scene;
   scene.spheres.push_back({Eigen::Vector3d(0, 0, 0), 0.05, Color::Ones()});
-  const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(1, 0, 0),
-                                       Eigen::Vector3d::Zero());
+  const Camera camera =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero());
   Renderer renderer;
   const DepthImage depth = renderer.RenderDepth(scene, camera);
   EXPECT_EQ(depth.at(0, 0), 0.0f);
@@ -91,7 +91,7 @@ TEST(Depth, BackgroundIsZero) {
   EXPECT_NEAR(depth.at(int(std::lround(c.x())), int(std::lround(c.y()))), 0.95, 5e-4);
 }
 
-TEST(Depth, SquareCoversExactlyThePixelCentresInsideItsProjection) {
+TEST(RenderDepth, SquareCoversExactlyThePixelCentresInsideItsProjection) {
   // A fronto-parallel square projects to an axis-aligned rectangle [u0, u1] x [v0, v1]. The
   // pixels drawn must be exactly those whose centres (integer u, v) lie inside it: a half-pixel
   // offset in the pixel-centre convention, or a flipped axis, changes that set.
@@ -128,11 +128,11 @@ TEST(Depth, SquareCoversExactlyThePixelCentresInsideItsProjection) {
   EXPECT_GT(count, 100);
 }
 
-TEST(DepthIo, MillimetrePngRoundTrip) {
+TEST(RenderDepthIo, MillimetrePngRoundTrip) {
   DepthImage depth(7, 5);
   for (std::size_t p = 0; p < depth.metres.size(); ++p) depth.metres[p] = 0.25f + 0.0371f * p;
-  depth.at(0, 0) = 0.0f;    // no depth
-  depth.at(1, 0) = 70.0f;   // beyond 65.535 m: no depth
+  depth.at(0, 0) = 0.0f;   // no depth
+  depth.at(1, 0) = 70.0f;  // beyond 65.535 m: no depth
   const std::string path = "depth_roundtrip.png";
   WriteDepthPngMillimetres(path, depth);
   const DepthImage back = ReadDepthPngMillimetres(path);
@@ -147,7 +147,7 @@ TEST(DepthIo, MillimetrePngRoundTrip) {
   EXPECT_THROW(ReadDepthPngMillimetres("depth_does_not_exist.png"), core::InputError);
 }
 
-TEST(DepthIo, PfmRoundTripAndLayout) {
+TEST(RenderDepthIo, PfmRoundTripAndLayout) {
   DepthImage depth(3, 2);
   depth.at(0, 0) = 1.5f;   // top-left
   depth.at(0, 1) = 2.25f;  // bottom-left: first in the file

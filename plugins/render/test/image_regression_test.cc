@@ -18,19 +18,18 @@ using testing::MakeReferenceScene;
 
 constexpr double kReferenceTip = 0.02;  // metres
 
-std::string FailureDir() {
-  return (std::filesystem::current_path() / "render_failures").string();
-}
+std::string FailureDir() { return (std::filesystem::current_path() / "render_failures").string(); }
 
-TEST(ImageRegression, KnownSceneMatchesReference) {
+TEST(RenderImageRegression, KnownSceneMatchesReference) {
   Renderer renderer;
-  const Image8 image = renderer.RenderColor(MakeReferenceScene(kReferenceTip), MakeReferenceCamera());
+  const Image8 image =
+      renderer.RenderColor(MakeReferenceScene(kReferenceTip), MakeReferenceCamera());
   const ImageComparison result =
       CheckAgainstReference(image, DataDir() + "/beam_scene.png", FailureDir());
   EXPECT_TRUE(result.passed) << result.summary << "\nrenderer: " << renderer.gl_description();
 }
 
-TEST(ImageRegression, RenderingIsDeterministic) {
+TEST(RenderImageRegression, RenderingIsDeterministic) {
   Renderer renderer;
   const Scene scene = MakeReferenceScene(kReferenceTip);
   const Image8 a = renderer.RenderColor(scene, MakeReferenceCamera());
@@ -41,7 +40,7 @@ TEST(ImageRegression, RenderingIsDeterministic) {
   EXPECT_EQ(a.pixels, c.pixels);
 }
 
-TEST(ImageRegression, DifferentlyDeformedSceneFailsComparison) {
+TEST(RenderImageRegression, DifferentlyDeformedSceneFailsComparison) {
   if (UpdateReferencesRequested()) GTEST_SKIP() << "references are being refreshed";
   Renderer renderer;
   const Image8 reference = ReadPng(DataDir() + "/beam_scene.png");
@@ -57,7 +56,7 @@ TEST(ImageRegression, DifferentlyDeformedSceneFailsComparison) {
   EXPECT_FALSE(CompareImages(stiffer, reference).passed);
 }
 
-TEST(ImageRegression, FailureWritesActualAndDiffImages) {
+TEST(RenderImageRegression, FailureWritesActualAndDiffImages) {
   if (UpdateReferencesRequested()) GTEST_SKIP() << "references are being refreshed";
   Renderer renderer;
   const Image8 wrong =
@@ -73,7 +72,7 @@ TEST(ImageRegression, FailureWritesActualAndDiffImages) {
   EXPECT_EQ(diff.width, wrong.width);
 }
 
-TEST(ImageCompare, ThresholdAndFraction) {
+TEST(RenderImageCompare, ThresholdAndFraction) {
   Image8 a(10, 10, 3, 100), b = a;
   EXPECT_TRUE(CompareImages(a, b).passed);
   EXPECT_EQ(CompareImages(a, b).max_difference, 0);
@@ -93,7 +92,7 @@ TEST(ImageCompare, ThresholdAndFraction) {
   EXPECT_EQ(r.diff.at(0, 0)[0], r.diff.at(0, 0)[1]);
 }
 
-TEST(ImageCompare, ShapeMismatchFails) {
+TEST(RenderImageCompare, ShapeMismatchFails) {
   const ImageComparison r = CompareImages(Image8(10, 10, 3), Image8(10, 11, 3));
   EXPECT_FALSE(r.passed);
   EXPECT_FALSE(r.same_shape);
@@ -101,7 +100,7 @@ TEST(ImageCompare, ShapeMismatchFails) {
   EXPECT_FALSE(CompareImages(Image8(4, 4, 3), Image8(4, 4, 4)).passed);
 }
 
-TEST(ImageCompare, MissingReferenceSaysHowToCreateIt) {
+TEST(RenderImageCompare, MissingReferenceSaysHowToCreateIt) {
   if (UpdateReferencesRequested()) GTEST_SKIP();
   const ImageComparison r =
       CheckAgainstReference(Image8(4, 4, 3), FailureDir() + "/does_not_exist.png", FailureDir());
@@ -109,7 +108,7 @@ TEST(ImageCompare, MissingReferenceSaysHowToCreateIt) {
   EXPECT_NE(r.summary.find("PLIANT_UPDATE_REFERENCES=1"), std::string::npos) << r.summary;
 }
 
-TEST(ImageCompare, UpdateModeWritesTheReference) {
+TEST(RenderImageCompare, UpdateModeWritesTheReference) {
   const std::string path = FailureDir() + "/update_mode/ref.png";
   std::filesystem::remove_all(FailureDir() + "/update_mode");
   const char* previous = std::getenv("PLIANT_UPDATE_REFERENCES");

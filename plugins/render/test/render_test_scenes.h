@@ -39,8 +39,7 @@ inline TriangleSurface MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d&
       }
       for (int i = 0; i < n; ++i) {
         for (int j = 0; j < n; ++j) {
-          const int p00 = base + i * (n + 1) + j, p10 = p00 + n + 1, p01 = p00 + 1,
-                    p11 = p10 + 1;
+          const int p00 = base + i * (n + 1) + j, p10 = p00 + n + 1, p01 = p00 + 1, p11 = p10 + 1;
           // (a, b, axis) is right-handed, so counter-clockwise in (a, b) faces +axis.
           if (side) {
             f.row(fi++) << p00, p10, p11;
@@ -96,8 +95,8 @@ inline Scene MakeReferenceScene(double tip_deflection) {
   const double top = 0.04 + 0.01;
   scene.spheres.push_back({Eigen::Vector3d(0.2, 0.0, top), 0.006, Color(0.9f, 0.1f, 0.1f)});
   // A control point on the bent top face at x = 0.1 (deflection there is tip / 4).
-  scene.spheres.push_back(
-      {Eigen::Vector3d(0.1, 0.0, top + 0.75 * tip_deflection + 0.004), 0.005, Color(0.1f, 0.7f, 0.2f)});
+  scene.spheres.push_back({Eigen::Vector3d(0.1, 0.0, top + 0.75 * tip_deflection + 0.004), 0.005,
+                           Color(0.1f, 0.7f, 0.2f)});
   const Eigen::Vector3d tip(0.2, 0.0, top);
   scene.arrows.push_back(Arrow::ForForce(tip, Eigen::Vector3d(0.0, 0.0, -2.0), 0.04, 0.003));
 

@@ -38,7 +38,7 @@ TriangleSurface MakeGrid(int n) {
   return TriangleSurface(v, f);
 }
 
-TEST(TriangleSurface, NormalsFollowTheDeformation) {
+TEST(RenderTriangleSurface, NormalsFollowTheDeformation) {
   TriangleSurface grid = MakeGrid(4);
   for (Eigen::Index v = 0; v < grid.normals().rows(); ++v) {
     EXPECT_TRUE(grid.normals().row(v).isApprox(Eigen::RowVector3d(0, 0, 1))) << v;
@@ -58,7 +58,7 @@ TEST(TriangleSurface, NormalsFollowTheDeformation) {
   EXPECT_NEAR(std::atan2(-n.x(), n.z()), std::atan(1.0), 0.02);
 }
 
-TEST(TriangleSurface, ScalarRange) {
+TEST(RenderTriangleSurface, ScalarRange) {
   TriangleSurface grid = MakeGrid(1);
   grid.SetScalarField(Eigen::Vector4d(1, 2, 3, 5));
   EXPECT_EQ(grid.coloring()->ResolvedRange(), std::make_pair(1.0, 5.0));
@@ -68,24 +68,28 @@ TEST(TriangleSurface, ScalarRange) {
   EXPECT_EQ(grid.coloring()->ResolvedRange(), std::make_pair(0.0, 10.0));
 }
 
-TEST(TriangleSurface, MismatchedSizesGiveClearErrors) {
+TEST(RenderTriangleSurface, MismatchedSizesGiveClearErrors) {
   TriangleSurface grid = MakeGrid(2);  // 9 vertices
-  EXPECT_NE(ErrorOf([&] { grid.SetVertices(Vertices::Zero(8, 3)); })
-                .find("expected 9 vertices (the surface's topology is fixed), got 8"),
+  EXPECT_NE(ErrorOf([&] {
+              grid.SetVertices(Vertices::Zero(8, 3));
+            }).find("expected 9 vertices (the surface's topology is fixed), got 8"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([&] { grid.SetScalarField(Eigen::VectorXd::Zero(10)); })
-                .find("expected one value per vertex (9), got 10"),
+  EXPECT_NE(ErrorOf([&] {
+              grid.SetScalarField(Eigen::VectorXd::Zero(10));
+            }).find("expected one value per vertex (9), got 10"),
             std::string::npos);
   Triangles bad(1, 3);
   bad << 0, 1, 9;
-  EXPECT_NE(ErrorOf([&] { TriangleSurface(grid.vertices(), bad, Color::Ones(), {"beam.stl", 0}); })
+  EXPECT_NE(ErrorOf([&] {
+              TriangleSurface(grid.vertices(), bad, Color::Ones(), {"beam.stl", 0});
+            })
                 .find("beam.stl: error: TriangleSurface: triangle 0 has vertex index 9, expected "
                       "0 <= index < 9"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] { ScalarRange::Fixed(1.0, 1.0); }).find("min < max"), std::string::npos);
 }
 
-TEST(Renderer, InvalidDrawablesAreNamed) {
+TEST(RenderDrawables, InvalidDrawablesAreNamed) {
   Renderer renderer;
   const Camera camera = Camera::LookAt(Intrinsics::FromVerticalFov(32, 24, 1.0),
                                        Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero());
@@ -94,8 +98,9 @@ TEST(Renderer, InvalidDrawablesAreNamed) {
   cloud.points = Vertices::Zero(5, 3);
   cloud.colors = Colors::Zero(4, 3);
   scene.clouds.push_back(cloud);
-  EXPECT_NE(ErrorOf([&] { renderer.RenderColor(scene, camera); })
-                .find("PointCloud 0: expected one colour per point (5) or none, got 4"),
+  EXPECT_NE(ErrorOf([&] {
+              renderer.RenderColor(scene, camera);
+            }).find("PointCloud 0: expected one colour per point (5) or none, got 4"),
             std::string::npos);
   scene.clouds.clear();
   scene.spheres.push_back({Eigen::Vector3d::Zero(), 0.0, Color::Ones()});
@@ -109,17 +114,18 @@ TEST(Renderer, InvalidDrawablesAreNamed) {
             std::string::npos);
   scene.arrows.clear();
   scene.meshes.push_back(MeshInstance{});
-  EXPECT_NE(ErrorOf([&] { renderer.RenderColor(scene, camera); }).find("MeshInstance 0: has no mesh"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { renderer.RenderColor(scene, camera); }).find("MeshInstance 0: has no mesh"),
+      std::string::npos);
 }
 
-TEST(Renderer, DrawsWhatItIsGiven) {
+TEST(RenderDrawables, DrawsWhatItIsGiven) {
   // A red sphere in front of a jet-coloured surface: the centre pixel is the sphere's red
   // (lit, so darker or lighter but red-dominated), the background stays the background.
   Renderer renderer;
-  const Camera camera = Camera::LookAt(Intrinsics::FromVerticalFov(64, 48, 0.6),
-                                       Eigen::Vector3d(0, 0, 2), Eigen::Vector3d::Zero(),
-                                       Eigen::Vector3d::UnitY());
+  const Camera camera =
+      Camera::LookAt(Intrinsics::FromVerticalFov(64, 48, 0.6), Eigen::Vector3d(0, 0, 2),
+                     Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
   Scene scene;
   scene.background = Color(0.0f, 1.0f, 0.0f);
   scene.spheres.push_back({Eigen::Vector3d::Zero(), 0.1, Color(1.0f, 0.0f, 0.0f)});
@@ -144,18 +150,23 @@ TEST(Renderer, DrawsWhatItIsGiven) {
   EXPECT_NEAR(dot[2], 153, 1);
 }
 
-TEST(ColorMap, KnownValuesAndParsing) {
-  EXPECT_TRUE(EvaluateColorMap(ColorMap::kViridis, 0.0).isApprox(Color(0.267004f, 0.004874f, 0.329415f)));
-  EXPECT_TRUE(EvaluateColorMap(ColorMap::kViridis, 1.0).isApprox(Color(0.993248f, 0.906157f, 0.143936f)));
+TEST(RenderColorMap, KnownValuesAndParsing) {
+  EXPECT_TRUE(
+      EvaluateColorMap(ColorMap::kViridis, 0.0).isApprox(Color(0.267004f, 0.004874f, 0.329415f)));
+  EXPECT_TRUE(
+      EvaluateColorMap(ColorMap::kViridis, 1.0).isApprox(Color(0.993248f, 0.906157f, 0.143936f)));
   EXPECT_TRUE(EvaluateColorMap(ColorMap::kJet, 0.5).isApprox(Color(0.5f, 1.0f, 0.5f)));
-  EXPECT_TRUE(EvaluateColorMap(ColorMap::kJet, 2.0).isApprox(EvaluateColorMap(ColorMap::kJet, 1.0)));
+  EXPECT_TRUE(
+      EvaluateColorMap(ColorMap::kJet, 2.0).isApprox(EvaluateColorMap(ColorMap::kJet, 1.0)));
   EXPECT_EQ(ParseColorMap("jet"), ColorMap::kJet);
-  EXPECT_NE(ErrorOf([] { ParseColorMap("rainbow", {"scene.xml", 3}); })
-                .find("scene.xml:3: error: unknown colour map 'rainbow' (choices: viridis, jet, gray)"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([] {
+        ParseColorMap("rainbow", {"scene.xml", 3});
+      }).find("scene.xml:3: error: unknown colour map 'rainbow' (choices: viridis, jet, gray)"),
+      std::string::npos);
 }
 
-TEST(Legend, PaintsTheMapTopToBottom) {
+TEST(RenderLegend, PaintsTheMapTopToBottom) {
   Image8 image(200, 100, 3, 255);
   DrawLegend(image, ColorMap::kJet, 0.0, 1.0);
   // The bar's top row is the map's maximum (jet: dark red), its bottom row the minimum.
@@ -169,7 +180,8 @@ TEST(Legend, PaintsTheMapTopToBottom) {
     }
   }
   ASSERT_GE(top, 0);
-  const Color hi = EvaluateColorMap(ColorMap::kJet, 1.0), lo = EvaluateColorMap(ColorMap::kJet, 0.0);
+  const Color hi = EvaluateColorMap(ColorMap::kJet, 1.0),
+              lo = EvaluateColorMap(ColorMap::kJet, 0.0);
   EXPECT_NEAR(image.at(x, top)[0], 255 * hi[0], 1);
   EXPECT_NEAR(image.at(x, bottom)[2], 255 * lo[2], 1);
   // Labels: some black ink left of the bar.
@@ -180,18 +192,20 @@ TEST(Legend, PaintsTheMapTopToBottom) {
   EXPECT_GT(ink, 20);
 }
 
-TEST(MeshLoader, LoadsObjAndReportsMissingFiles) {
+TEST(RenderMeshLoader, LoadsObjAndReportsMissingFiles) {
   const TriangleMesh mesh = LoadTriangleMesh(testing::DataDir() + "/link.obj", 1000.0);
   EXPECT_GE(mesh.vertices_B.rows(), 18);
   EXPECT_EQ(mesh.triangles.rows(), 8 * 2 + 16);  // 8 quads split in two, 16 cap triangles
   EXPECT_EQ(mesh.normals_B.rows(), mesh.vertices_B.rows());
   EXPECT_NEAR(mesh.vertices_B.col(0).maxCoeff(), 70.0, 1e-3);  // scaled to millimetres
   EXPECT_NEAR(mesh.vertices_B.col(1).maxCoeff(), 12.0, 1e-3);
-  EXPECT_NE(ErrorOf([] { LoadTriangleMesh("no/such/link.stl"); }).find("no/such/link.stl: error: cannot load mesh"),
+  EXPECT_NE(ErrorOf([] {
+              LoadTriangleMesh("no/such/link.stl");
+            }).find("no/such/link.stl: error: cannot load mesh"),
             std::string::npos);
 }
 
-TEST(PngIo, RoundTripsAndErrors) {
+TEST(RenderPngIo, RoundTripsAndErrors) {
   for (int channels : {1, 3, 4}) {
     Image8 image(5, 4, channels);
     for (std::size_t p = 0; p < image.pixels.size(); ++p) image.pixels[p] = std::uint8_t(p * 7);
@@ -204,7 +218,9 @@ TEST(PngIo, RoundTripsAndErrors) {
   std::ofstream("not_a.png") << "hello";
   EXPECT_NE(ErrorOf([] { ReadPng("not_a.png"); }).find("not_a.png: error: cannot read PNG"),
             std::string::npos);
-  EXPECT_NE(ErrorOf([] { WritePng("/no/such/dir/x.png", Image8(2, 2, 3)); }).find("cannot open PNG for writing"),
+  EXPECT_NE(ErrorOf([] {
+              WritePng("/no/such/dir/x.png", Image8(2, 2, 3));
+            }).find("cannot open PNG for writing"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] { Image8(0, 3, 3); }).find("size 0x3"), std::string::npos);
 }

@@ -25,14 +25,14 @@ TriangleSurface MakeCube(double h) {
 
 Intrinsics MakeIntrinsics() { return Intrinsics::FromVerticalFov(160, 120, 0.8); }
 
-TEST(Visibility, CubeSeenFromOneFace) {
+TEST(RenderVisibility, CubeSeenFromOneFace) {
   // Seen from +x, in perspective, only the +x face is visible: the side faces are seen from
   // their inner side and the -x face is behind.
   const double h = 0.05;
   Scene scene;
   scene.surfaces.push_back(MakeCube(h));
-  const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.5, 0, 0),
-                                       Eigen::Vector3d::Zero());
+  const Camera camera =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d::Zero());
   Renderer renderer;
   const Visibility vis = renderer.RenderVisibility(scene, camera, 0);
   ASSERT_EQ(vis.triangles.size(), 12u);
@@ -59,7 +59,7 @@ TEST(Visibility, CubeSeenFromOneFace) {
   }
 }
 
-TEST(Visibility, CubeSeenFromBelowMarksTheBottomFace) {
+TEST(RenderVisibility, CubeSeenFromBelowMarksTheBottomFace) {
   Scene scene;
   scene.surfaces.push_back(MakeCube(0.05));
   const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.01, 0.02, -0.6),
@@ -73,13 +73,13 @@ TEST(Visibility, CubeSeenFromBelowMarksTheBottomFace) {
   }
 }
 
-TEST(Visibility, OtherDrawablesOcclude) {
+TEST(RenderVisibility, OtherDrawablesOcclude) {
   Scene scene;
   scene.surfaces.push_back(MakeCube(0.05));
   // A sphere in front of the +x face's centre, and a second surface hiding vertex 7.
   scene.spheres.push_back({Eigen::Vector3d(0.2, 0.0, 0.0), 0.02, Color::Ones()});
-  const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.5, 0, 0),
-                                       Eigen::Vector3d::Zero());
+  const Camera camera =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d::Zero());
   Renderer renderer;
   Visibility vis = renderer.RenderVisibility(scene, camera, 0);
   const Eigen::Vector2d c = camera.ProjectWorld(Eigen::Vector3d(0.05, 0, 0));
@@ -94,11 +94,11 @@ TEST(Visibility, OtherDrawablesOcclude) {
   EXPECT_TRUE(vis.vertices[1]);
 }
 
-TEST(Visibility, BadSurfaceIndex) {
+TEST(RenderVisibility, BadSurfaceIndex) {
   Scene scene;
   Renderer renderer;
-  const Camera camera = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(1, 0, 0),
-                                       Eigen::Vector3d::Zero());
+  const Camera camera =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d::Zero());
   try {
     renderer.RenderVisibility(scene, camera, 0);
     FAIL();

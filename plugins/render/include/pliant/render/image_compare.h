@@ -18,12 +18,12 @@
 namespace pliant::render {
 
 struct CompareOptions {
-  int per_pixel_threshold = 16;         ///< max |a - b| per channel that still counts as equal
+  int per_pixel_threshold = 16;           ///< max |a - b| per channel that still counts as equal
   double max_differing_fraction = 0.005;  ///< allowed fraction of differing pixels, in [0, 1]
 };
 
 struct ImageComparison {
-  bool same_shape = false;        ///< width, height and channels equal
+  bool same_shape = false;  ///< width, height and channels equal
   std::int64_t differing_pixels = 0;
   double differing_fraction = 0;  ///< differing_pixels / (width * height); 1 if shapes differ
   int max_difference = 0;         ///< largest per-channel |a - b| over the image

@@ -9,9 +9,9 @@
 namespace pliant::render {
 
 struct LegendOptions {
-  double bar_height_fraction = 0.6;  ///< bar height / image height
+  double bar_height_fraction = 0.6;   ///< bar height / image height
   double bar_width_fraction = 0.035;  ///< bar width / image width (at least 6 pixels)
-  int margin_px = 8;                 ///< gap to the image's right edge
+  int margin_px = 8;                  ///< gap to the image's right edge
 };
 
 /// Paints the legend of `map` over [min, max] at the right side of `image` (3 or 4 channels).

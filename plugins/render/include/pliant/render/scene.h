@@ -15,9 +15,9 @@
 
 namespace pliant::render {
 
-using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3>;   ///< #V by 3, metres
-using Triangles = Eigen::Matrix<int, Eigen::Dynamic, 3>;     ///< #F by 3, vertex indices
-using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3>;      ///< #V by 3, RGB in [0, 1]
+using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3>;  ///< #V by 3, metres
+using Triangles = Eigen::Matrix<int, Eigen::Dynamic, 3>;    ///< #F by 3, vertex indices
+using Colors = Eigen::Matrix<float, Eigen::Dynamic, 3>;     ///< #V by 3, RGB in [0, 1]
 
 /// Smooth per-vertex unit normals: the area-weighted sum of the incident triangles' normals
 /// (the sum of their unnormalised cross products). A vertex with no incident triangle of
@@ -34,7 +34,7 @@ void ValidateTriangles(const Vertices& vertices, const Triangles& triangles, con
 struct ScalarColoring {
   Eigen::VectorXd values;  ///< #V
   ColorMap map = ColorMap::kViridis;
-  ScalarRange range;       ///< automatic by default
+  ScalarRange range;  ///< automatic by default
   bool show_legend = true;
 
   /// The range actually used: `range` if fixed, else [min, max] of `values`; a constant field
@@ -47,8 +47,7 @@ struct ScalarColoring {
 class TriangleSurface {
  public:
   /// Throws core::InputError for out-of-range indices or non-finite vertices.
-  TriangleSurface(Vertices vertices, Triangles triangles,
-                  Color color = Color(0.75f, 0.55f, 0.35f),
+  TriangleSurface(Vertices vertices, Triangles triangles, Color color = Color(0.75f, 0.55f, 0.35f),
                   const core::SourceLocation& where = {});
 
   /// New positions (same vertex count; throws core::InputError otherwise).
@@ -76,8 +75,8 @@ class TriangleSurface {
 
 /// Points drawn as squares of `point_size_px` pixels, unlit.
 struct PointCloud {
-  Vertices points;            ///< #P by 3, world frame
-  Colors colors;              ///< #P by 3, or empty to use `color` for every point
+  Vertices points;  ///< #P by 3, world frame
+  Colors colors;    ///< #P by 3, or empty to use `color` for every point
   Color color = Color(0.1f, 0.4f, 0.9f);
   float point_size_px = 3.0f;
 };
@@ -94,7 +93,7 @@ struct Sphere {
 struct Arrow {
   Eigen::Vector3d tail_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d vector_W = Eigen::Vector3d::UnitZ() * 0.05;  ///< metres, nonzero
-  double shaft_radius = 0.002;                                ///< metres, > 0
+  double shaft_radius = 0.002;                                 ///< metres, > 0
   Color color = Color(0.95f, 0.75f, 0.1f);
 
   /// A force `force_W` (newtons) applied at `point_W`: the arrow ends at the point (its tip
