@@ -1,5 +1,6 @@
 #include "pliant/hand/clik.h"
 
+#include <algorithm>
 #include <iostream>
 #include <random>
 
@@ -123,6 +124,47 @@ TEST(ClikTest, DampedLeastSquaresReachesReachableTargets) {
   Report("DLS, all five", all);
   EXPECT_EQ(tim.converged, tim.trials);
   EXPECT_EQ(all.converged, all.trials);
+}
+
+// The figures in docs/hand.md: 300 random reachable targets per case, from random motors and
+// from the open hand. Run with --gtest_also_run_disabled_tests --gtest_filter=*Study*.
+TEST(ClikTest, DISABLED_ConvergenceStudy) {
+  const HandModel& model = RightHand();
+  for (ClikMethod method : {ClikMethod::kTranspose, ClikMethod::kDampedLeastSquares}) {
+    for (const std::vector<int>& fingers : {kThumbIndexMiddle, kAllFingers}) {
+      for (bool open_start : {false, true}) {
+        ClikOptions options;
+        options.method = method;
+        options.gain = method == ClikMethod::kTranspose ? 2e4 : 20;
+        options.fingers = fingers;
+        ClikController clik(model, options);
+        std::mt19937_64 rng(100);
+        int converged = 0, boundary = 0;
+        std::vector<int> steps;
+        for (int t = 0; t < 300; ++t) {
+          const Eigen::Matrix3Xd x_d = TipsAt(model, test::RandomMotors(model, rng, 0.05));
+          const Eigen::VectorXd m0 =
+              open_start ? Eigen::VectorXd::Zero(9) : test::RandomMotors(model, rng);
+          const ClikSolveResult r = clik.Solve(m0, x_d, 200000, 1e-4);
+          if (r.converged) {
+            ++converged;
+            steps.push_back(r.iterations);
+          } else {
+            bool at_bound = false;
+            boundary += ProjectedGradient(model, fingers, r.m, x_d, &at_bound) < 1e-10 && at_bound;
+          }
+        }
+        std::sort(steps.begin(), steps.end());
+        std::cout << (method == ClikMethod::kTranspose ? "transpose K=2e4" : "DLS K=20 lambda=0.01")
+                  << (fingers.size() == 3 ? ", thumb-index-middle" : ", all five")
+                  << (open_start ? ", open-hand start" : ", random start") << ": " << converged
+                  << "/300 below 0.1 mm, " << boundary << " boundary local minima, steps median "
+                  << (steps.empty() ? 0 : steps[steps.size() / 2]) << " / 95% "
+                  << (steps.empty() ? 0 : steps[steps.size() * 95 / 100]) << " / max "
+                  << (steps.empty() ? 0 : steps.back()) << " at 1 kHz\n";
+      }
+    }
+  }
 }
 
 // Unreachable targets: CLIK must end at the least-error configuration within the motor limits.
