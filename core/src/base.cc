@@ -32,10 +32,14 @@ void BaseField::Read(std::string_view text, const SourceLocation& location) {
   }
   link_path_.clear();
   parent_ = nullptr;
+  const std::string previous = ValueString();
   const std::string error = ParseInto(text);
   PLIANT_CHECK_INPUT(error.empty(), location, Describe(), " (", type_name(), "): ", error);
+  if (const std::string violation = RangeViolation(); !violation.empty()) {
+    ParseInto(previous);  // a refused value leaves the field as it was
+    throw InputError(location, StrCat(Describe(), ": value out of range: ", violation));
+  }
   is_set_ = true;
-  CheckRange();
 }
 
 std::string BaseField::RangeViolation() const {

@@ -104,13 +104,15 @@ void Scene::ResolveLinks() {
       }
       const std::string mismatch = link->Bind(targets);
       if (!mismatch.empty()) {
+        std::string written;
+        for (const std::string& p : link->paths()) written += (written.empty() ? "@" : " @") + p;
         std::string found;
         for (std::size_t i = 0; i < targets.size(); ++i) {
           found += (found.empty() ? "" : ", ") + targets[i]->Describe();
         }
         throw InputError(link->location(),
-                         StrCat(object.Describe(), ": link '", link->name(), "' points to ",
-                                found, ", which is not a ", mismatch));
+                         StrCat(object.Describe(), ": link '", link->name(), "' = '", written,
+                                "' points to ", found, ", which is not a ", mismatch));
       }
     }
     for (BaseField* field : object.fields()) {
@@ -244,8 +246,12 @@ Base* Scene::FindObject(std::string_view path) const {
 
 BaseField* Scene::FindField(std::string_view path) const {
   std::string_view object_path, field_name;
-  PLIANT_CHECK_INPUT(SplitFieldPath(path, &object_path, &field_name), SourceLocation{},
-                     "'", path, "' is not a field path (expected 'node/component.field')");
+  if (path.find_first_of("./") == std::string_view::npos) {
+    field_name = path;  // a bare name: a field of the root node ("dt")
+  } else {
+    PLIANT_CHECK_INPUT(SplitFieldPath(path, &object_path, &field_name), SourceLocation{}, "'",
+                       path, "' is not a field path (expected 'node/component.field')");
+  }
   std::string error;
   Base* object = ResolvePath(*root_, object_path, &error);
   PLIANT_CHECK_INPUT(object != nullptr, SourceLocation{}, "field path '", path, "': ", error);

@@ -1,6 +1,7 @@
 // XML scene parsing (tinyxml2): <Node>, registered components, <RequiredPlugin>, <include>.
 #include <tinyxml2.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -40,8 +41,14 @@ class SceneLoader {
                     const std::string& including_file, int depth) {
     tinyxml2::XMLDocument doc;
     if (doc.Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS) {
-      throw InputError({file, doc.ErrorLineNum()},
-                       StrCat("XML syntax error: ", doc.ErrorStr()));
+      // ErrorStr() is "Error=NAME ErrorID=.. Line number=N[: detail]": keep NAME and detail.
+      const std::string full = doc.ErrorStr() ? doc.ErrorStr() : "";
+      std::string detail;
+      if (auto colon = full.find(": ", full.find("Line number=")); colon != std::string::npos) {
+        detail = full.substr(colon);
+      }
+      throw InputError({file, std::max(1, doc.ErrorLineNum())},
+                       StrCat("XML syntax error: ", doc.ErrorName(), detail));
     }
     const tinyxml2::XMLElement* root = doc.RootElement();
     PLIANT_CHECK_INPUT(root != nullptr, (SourceLocation{file, 1}), "no root element");
@@ -154,7 +161,8 @@ class SceneLoader {
                            n, "' (attributes: href, name)");
       }
       const fs::path target = fs::path(href).is_absolute() ? fs::path(href) : dir / href;
-      LoadFile(target, (dir / href).lexically_normal().string(), &node, &e, here, depth + 1);
+      const std::string shown = (fs::path(file).parent_path() / href).lexically_normal().string();
+      LoadFile(target, shown, &node, &e, here, depth + 1);
       return;
     }
     PLIANT_CHECK_INPUT(e.FirstChildElement() == nullptr, here, "<", tag,

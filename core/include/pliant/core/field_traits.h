@@ -21,6 +21,9 @@
 namespace pliant::core {
 
 using Vec3 = Eigen::Vector3d;
+/// Lists of index tuples (edges: 2, triangles: 3, tetrahedra: 4), comma-free for macros.
+template <std::size_t N>
+using IndexTuples = std::vector<std::array<int, N>>;
 
 /// Splits on whitespace and commas; empty tokens are dropped.
 std::vector<std::string_view> SplitTokens(std::string_view text);

@@ -61,7 +61,9 @@ __attribute__((visibility("hidden"))) inline std::vector<Registration>& LocalReg
   return registrations;
 }
 
-struct Registrar {
+// Hidden like LocalRegistrations: a default-visibility inline constructor would bind, in a
+// plugin, to core's copy and register the plugin's components as core's.
+struct __attribute__((visibility("hidden"))) Registrar {
   explicit Registrar(Registration r) { LocalRegistrations().push_back(r); }
 };
 
