@@ -55,3 +55,13 @@ install(FILES "${CMAKE_CURRENT_BINARY_DIR}/pliantConfig.cmake"
   "${CMAKE_CURRENT_BINARY_DIR}/pliantConfigVersion.cmake"
   cmake/PliantHelpers.cmake
   DESTINATION "${CMAKE_INSTALL_LIBDIR}/cmake/pliant")
+
+# The component reference page, generated from the registry (tests/registry_test checks it).
+add_custom_target(docs-components
+  COMMAND sh -c "$<TARGET_FILE:pliant> components --markdown > ${PROJECT_SOURCE_DIR}/docs/components.md"
+  DEPENDS pliant
+  COMMENT "Regenerating docs/components.md from the registry")
+
+if(PLIANT_BUILD_FUZZERS)
+  add_subdirectory(tests/fuzz)
+endif()

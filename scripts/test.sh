@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs what Pliant needs, builds it, and runs the whole test suite: the `ci` preset
+# (optimised, assertions on), then the AddressSanitizer + UBSan build of the engine, then a
+# short libFuzzer run on the scene loader. `.ci/run` calls exactly this.
+#   scripts/test.sh            everything
+#   PLIANT_SKIP_ASAN=1 / PLIANT_SKIP_FUZZ=1 to leave a stage out locally
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+jobs=$(nproc)
+
+echo "== ci: configure, build, test"
+cmake --preset ci >/dev/null
+cmake --build --preset ci -j "$jobs"
+ctest --preset ci -j "$jobs" --label-exclude bench
+ctest --preset ci -L bench  # benchmarks run once, briefly, so they cannot rot
+
+if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
+  echo "== asan: engine, example plugin and runner under AddressSanitizer + UBSan"
+  cmake --preset asan >/dev/null
+  cmake --build --preset asan -j "$jobs" --target pliant pliant_example testplugin_good \
+    testplugin_bad_api testplugin_no_entry core_field_test core_scene_loader_test \
+    core_animation_loop_test core_plugin_test core_state_io_test runner_test \
+    example_harmonic_oscillator_test
+  ctest --preset asan -j "$jobs" -R '^(FieldTest|SceneLoaderTest|AnimationLoopTest|PluginTest|StateIoTest|RunnerTest|HarmonicOscillatorTest)\.'
+fi
+
+if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then
+  echo "== fuzz: scene loader, 60 s"
+  cmake --preset fuzz >/dev/null
+  cmake --build --preset fuzz --target scene_loader_fuzz
+  mkdir -p build/fuzz/corpus
+  build/fuzz/tests/fuzz/scene_loader_fuzz -max_total_time=60 -max_len=4096 -timeout=10 \
+    -rss_limit_mb=2048 build/fuzz/corpus tests/fuzz/corpus
+fi
+echo "== all tests passed"

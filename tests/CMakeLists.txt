@@ -1,0 +1,38 @@
+# Scene-level, runner, regression and packaging tests.
+pliant_add_test(NAME runner_test SOURCES runner_test.cc LIBS pliant::core nlohmann_json::nlohmann_json
+  LABELS scene)
+add_dependencies(runner_test pliant pliant_example testplugin_good)
+target_compile_definitions(runner_test PRIVATE
+  PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>"
+  PLIANT_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/test-plugins")
+
+pliant_add_test(NAME registry_test SOURCES registry_test.cc LIBS pliant::core LABELS unit)
+add_dependencies(registry_test pliant)
+target_compile_definitions(registry_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
+
+# Regression: each bundled scene, run for a fixed number of steps, must match its reference
+# state. Refresh on purpose with scripts/refresh-references.sh.
+function(pliant_add_scene_regression name scene steps tolerance)
+  add_test(NAME regression_${name}
+    COMMAND ${CMAKE_COMMAND} -DPLIANT=$<TARGET_FILE:pliant> -DSCENE=${PROJECT_SOURCE_DIR}/${scene}
+      -DSTEPS=${steps} -DREFERENCE=${CMAKE_CURRENT_SOURCE_DIR}/reference/${name}.json
+      -DTOL=${tolerance} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/regression_${name}.json
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/run_and_compare.cmake
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(regression_${name} PROPERTIES LABELS regression)
+endfunction()
+# One line per scene in reference/scenes.txt (name, scene, steps), shared with the refresh script.
+file(STRINGS reference/scenes.txt regression_lines)
+foreach(line ${regression_lines})
+  string(REPLACE " " ";" fields "${line}")
+  list(GET fields 0 name)
+  list(GET fields 1 scene)
+  list(GET fields 2 steps)
+  pliant_add_scene_regression(${name} ${scene} ${steps} 1e-12)
+endforeach()
+
+# Packaging: install the build, then build and test plugins/example out of tree against it.
+add_test(NAME install_out_of_tree_plugin
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR}
+    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out-of-tree)
+set_tests_properties(install_out_of_tree_plugin PROPERTIES LABELS slow TIMEOUT 900)

@@ -1,0 +1,165 @@
+// The `pliant` program as a user runs it: exit codes, flags, dumps, comparisons, listings.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+// Runs pliant with `args`; the output holds stdout, and stderr too unless `stdout_only`.
+Result Pliant(const std::string& args, bool stdout_only = false) {
+  const std::string command = "PLIANT_PLUGIN_PATH=" PLIANT_TEST_PLUGIN_DIR " " PLIANT_EXECUTABLE
+                              " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  std::array<char, 4096> buffer;
+  while (std::size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) r.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class RunnerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::path(::testing::TempDir()) /
+           ("pliant_runner_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    Write("osc.xml", R"(<Node dt="0.01">
+  <RequiredPlugin name="example"/>
+  <HarmonicOscillator name="osc" restPositions="0 0 0  1 0 0" positions="0.1 0 0  1 0.2 0"
+                      stiffness="40" damping="0.2"/>
+</Node>
+)");
+  }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  void Write(const std::string& name, const std::string& text) const {
+    std::ofstream(dir_ / name) << text;
+  }
+  fs::path dir_;
+};
+
+TEST_F(RunnerTest, RunsAScene) {
+  const Result r = Pliant("run " + Path("osc.xml") + " --steps 50");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("50 steps, t = 0.5 s"), std::string::npos) << r.output;
+}
+
+TEST_F(RunnerTest, UntilComputesTheStepCount) {
+  const Result r = Pliant("run " + Path("osc.xml") + " --until 0.25 --dt 0.005");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("50 steps, t = 0.25 s"), std::string::npos) << r.output;
+}
+
+TEST_F(RunnerTest, DumpThenCompareState) {
+  ASSERT_EQ(Pliant("run " + Path("osc.xml") + " --steps 40 -q --dump-state " + Path("a.json") +
+                   " --dump-every 10").code, 0);
+  ASSERT_EQ(Pliant("run " + Path("osc.xml") + " --steps 40 -q --dump-state " + Path("b.csv") +
+                   " --dump-every 10").code, 0);
+  std::ifstream in(Path("a.json"));
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["frames"].size(), 4u);
+  EXPECT_EQ(j["frames"][3]["step"], 40);
+  EXPECT_EQ(j["frames"][0]["states"]["/osc"].size(), 2u);
+  // JSON and CSV of the same run agree exactly.
+  Result same = Pliant("compare-state " + Path("a.json") + " " + Path("b.csv") + " --tol 0");
+  EXPECT_EQ(same.code, 0) << same.output;
+  EXPECT_NE(same.output.find("max |diff| = 0"), std::string::npos) << same.output;
+  // A changed parameter moves the state: over tolerance, exit 1, and where it differs most.
+  ASSERT_EQ(Pliant("run " + Path("osc.xml") + " --steps 40 -q --set osc.stiffness=41 "
+                   "--dump-state " + Path("c.json") + " --dump-every 10").code, 0);
+  Result differ = Pliant("compare-state " + Path("a.json") + " " + Path("c.json") + " --tol 1e-6");
+  EXPECT_EQ(differ.code, 1) << differ.output;
+  EXPECT_NE(differ.output.find("FAILED: max |diff|"), std::string::npos) << differ.output;
+  EXPECT_EQ(Pliant("compare-state " + Path("a.json") + " " + Path("c.json") + " --tol 1").code, 0);
+}
+
+TEST_F(RunnerTest, BadSceneExitsWithTwoAndFileLine) {
+  Write("bad.xml", "<Node>\n  <RequiredPlugin name='example'/>\n  <HarmonicOscilator/>\n</Node>\n");
+  const Result r = Pliant("run " + Path("bad.xml") + " --steps 1");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("bad.xml:3: error: unknown component <HarmonicOscilator> in node '/'; "
+                          "did you mean 'HarmonicOscillator'?"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(Pliant("run " + Path("missing.xml")).code, 2);
+}
+
+TEST_F(RunnerTest, BadFlagsExitWithTwo) {
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --steps many").code, 2);
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --frobnicate").code, 2);
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --steps 1 --until 1").code, 2);
+  EXPECT_EQ(Pliant("").code, 2);
+  const Result set = Pliant("run " + Path("osc.xml") + " --steps 1 --set osc.stiffness=-1");
+  EXPECT_EQ(set.code, 2);
+  EXPECT_NE(set.output.find("--set: error: 'osc.stiffness=-1': HarmonicOscillator '/osc': field "
+                            "'stiffness': value out of range: -1 must be >= 0"),
+            std::string::npos)
+      << set.output;
+  const Result nofield = Pliant("run " + Path("osc.xml") + " --set osc.stifness=1");
+  EXPECT_EQ(nofield.code, 2);
+  EXPECT_NE(nofield.output.find("has no field 'stifness'"), std::string::npos) << nofield.output;
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --set nonsense").code, 2);
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --steps 2 --dump-state " + Path("x.txt")).code, 2);
+}
+
+TEST_F(RunnerTest, SimulationFailureExitsWithThreeAndNamesTheComponent) {
+  Write("fail.xml", "<Node>\n<RequiredPlugin name='testplugin_good'/>\n"
+                    "<FailingSolver name='newton' failAtStep='4'/>\n</Node>\n");
+  const Result r = Pliant("run " + Path("fail.xml") + " --steps 100");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("simulation failed at step 5"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("fail.xml:3: error: FailingSolver '/newton' is invalid: Newton "
+                          "iterations diverged (test)"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST_F(RunnerTest, TimersListPhasesAndComponents) {
+  const Result r = Pliant("run " + Path("osc.xml") + " --steps 20 --timers");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("phase step/solve"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/osc "), std::string::npos) << r.output;
+}
+
+TEST_F(RunnerTest, ComponentsListingShowsFieldsAndJson) {
+  const Result list = Pliant("components");
+  EXPECT_EQ(list.code, 0);
+  EXPECT_NE(list.output.find("MultiRateAnimationLoop"), std::string::npos);
+  EXPECT_NE(list.output.find("HarmonicOscillator"), std::string::npos);  // from a plugin
+  const Result one = Pliant("components HarmonicOscillator");
+  EXPECT_NE(one.output.find("stiffness"), std::string::npos);
+  EXPECT_NE(one.output.find("N/m"), std::string::npos);
+  const Result json = Pliant("components MultiRateAnimationLoop --json", true);
+  ASSERT_EQ(json.code, 0);
+  const auto j = nlohmann::json::parse(json.output);
+  EXPECT_EQ(j["name"], "MultiRateAnimationLoop");
+  EXPECT_EQ(j["plugin"], "core");
+  bool found = false;
+  for (const auto& f : j["fields"]) {
+    if (f["name"] == "rates") {
+      found = true;
+      EXPECT_EQ(f["units"], "Hz");
+      EXPECT_EQ(f["type"], "vector<double>");
+    }
+  }
+  EXPECT_TRUE(found);
+  const Result unknown = Pliant("components MultiRateAnimatonLoop");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.output.find("did you mean"), std::string::npos);
+}
+
+}  // namespace
