@@ -210,16 +210,33 @@ void VisualMesh::Init() {
   } catch (const core::InputError& e) {
     throw core::InputError(filename.location(), Describe() + ": " + e.what());
   }
+  if (!linkPositions().empty()) Pose();  // check the link index now, not at the first picture
+}
+
+Eigen::Isometry3d VisualMesh::Pose() const {
+  Eigen::Isometry3d X_LB = Eigen::Isometry3d::Identity();
+  const double angle = rotation().norm();
+  if (angle > 0.0) X_LB.linear() = Eigen::AngleAxisd(angle, rotation() / angle).toRotationMatrix();
+  X_LB.translation() = translation();
+  if (linkPositions().empty()) return X_LB;
+  const std::size_t k = std::size_t(link());
+  PLIANT_CHECK_INPUT(
+      k < linkPositions().size() && linkRotations().size() == 9 * linkPositions().size(),
+      link.is_set() ? link.location() : location(), Describe(), ": link ", k,
+      " needs linkPositions with more than ", k, " points (got ", linkPositions().size(),
+      ") and 9 rotation numbers per link (got ", linkRotations().size(), ")");
+  Eigen::Isometry3d X_WL = Eigen::Isometry3d::Identity();
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) X_WL.linear()(r, c) = linkRotations()[9 * k + 3 * r + c];
+  }
+  X_WL.translation() = linkPositions()[k];
+  return X_WL * X_LB;
 }
 
 void VisualMesh::AddTo(Scene& scene) const {
   MeshInstance instance;
   instance.mesh = mesh_;
-  const double angle = rotation().norm();
-  instance.X_WB.linear() = angle > 0.0
-                               ? Eigen::AngleAxisd(angle, rotation() / angle).toRotationMatrix()
-                               : Eigen::Matrix3d::Identity();
-  instance.X_WB.translation() = translation();
+  instance.X_WB = Pose();
   instance.color = ToColor(color());
   scene.meshes.push_back(std::move(instance));
 }

@@ -188,6 +188,24 @@ TEST_F(RenderComponents, CameraComponentMatchesTheLibraryCamera) {
   EXPECT_NEAR(b2.ProjectWorld(p).y() + 0.5, 2 * (b.ProjectWorld(p).y() + 0.5), 1e-9);
 }
 
+TEST_F(RenderComponents, MeshFollowsItsLinkPose) {
+  // Link 1 is at (0.1, 0.2, 0.3), rotated 90 degrees about z; the mesh sits 0.05 along the
+  // link's x. So the mesh origin is at (0.1, 0.25, 0.3) in the world.
+  auto scene = core::Scene::LoadString(
+      "<Node><RequiredPlugin name='render'/>"
+      "<VisualMesh name='m' filename='link.obj' link='1' translation='0.05 0 0'"
+      " linkPositions='0 0 0  0.1 0.2 0.3'"
+      " linkRotations='1 0 0 0 1 0 0 0 1  0 -1 0 1 0 0 0 0 1'/></Node>",
+      VirtualFile());
+  scene->Init();
+  const Eigen::Isometry3d X_WB = scene->Find<components::VisualMesh>("m")->Pose();
+  EXPECT_TRUE(X_WB.translation().isApprox(Eigen::Vector3d(0.1, 0.25, 0.3)));
+  EXPECT_TRUE((X_WB.linear() * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d::UnitY()));
+  Scene drawn = BuildScene(*scene->root());
+  ASSERT_EQ(drawn.meshes.size(), 1u);
+  EXPECT_TRUE(drawn.meshes[0].X_WB.isApprox(X_WB));
+}
+
 std::string InitError(const std::string& xml, const std::string& file = "bad.xml") {
   try {
     auto scene = core::Scene::LoadString(xml, file);
@@ -222,6 +240,13 @@ TEST_F(RenderComponents, BadInputIsReportedWithItsLine) {
   EXPECT_NE(InitError("<Node><RequiredPlugin name='render'/><Camera name='a'/><Camera name='b'/>"
                       "\n<Snapshot/></Node>")
                 .find("several cameras; choose one with camera=\"@...\""),
+            std::string::npos);
+  EXPECT_NE(InitError("<Node><RequiredPlugin name='render'/>\n"
+                      "<VisualMesh filename='link.obj' link='2' linkPositions='0 0 0'"
+                      " linkRotations='1 0 0 0 1 0 0 0 1'/></Node>",
+                      VirtualFile())
+                .find("components_test.xml:2: error: VisualMesh '/VisualMesh': link 2 needs "
+                      "linkPositions with more than 2 points (got 1)"),
             std::string::npos);
   EXPECT_NE(InitError("<Node><RequiredPlugin name='render'/>\n"
                       "<VisualMesh filename='missing.stl'/></Node>",

@@ -151,7 +151,10 @@ class VisualArrows final : public core::Component, public VisualModel {
   void AddTo(Scene& scene) const override;
 };
 
-/// A rigid triangle mesh file (hand link, fixture) loaded through assimp, at a pose.
+/// A rigid triangle mesh file (hand link, fixture) loaded through assimp, at a pose. The pose
+/// is X_WB = X_WL * X_LB: X_LB from translation / rotation (the visual's origin in its link),
+/// and X_WL the pose of link `link` taken from linkPositions / linkRotations when those are set
+/// (link them to a kinematic model's outputs, e.g. @../hand.linkPositions), else identity.
 class VisualMesh final : public core::Component, public VisualModel {
  public:
   PLIANT_FIELD(std::string, filename, "", "",
@@ -159,12 +162,21 @@ class VisualMesh final : public core::Component, public VisualModel {
                .required = true);
   PLIANT_FIELD(double, scale, 1.0, "", "Factor to metres (0.001 for a file in millimetres)",
                .min = 0.0, .min_open = true);
-  PLIANT_FIELD(Vec3, translation, Vec3(0.0, 0.0, 0.0), "m", "p_WB: body origin in the world");
+  PLIANT_FIELD(Vec3, translation, Vec3(0.0, 0.0, 0.0), "m",
+               "p_LB: mesh origin in its link frame (the world if no link poses are given)");
   PLIANT_FIELD(Vec3, rotation, Vec3(0.0, 0.0, 0.0), "rad",
-               "R_WB as a rotation vector (axis times angle)");
+               "R_LB as a rotation vector (axis times angle)");
+  PLIANT_FIELD(std::vector<Vec3>, linkPositions, {}, "m",
+               "Origins p_WL of a kinematic model's links (link it); empty: no link");
+  PLIANT_FIELD(std::vector<double>, linkRotations, {}, "",
+               "Rotations R_WL of the same links, 9 numbers per link, row-major (link it)");
+  PLIANT_FIELD(int, link, 0, "", "Which link of linkPositions / linkRotations carries the mesh",
+               .min = 0.0);
   PLIANT_FIELD(Vec3, color, Vec3(0.6, 0.62, 0.66), "", "Colour, RGB", .min = 0.0, .max = 1.0);
   void Init() override;
   void AddTo(Scene& scene) const override;
+  /// X_WB now (throws core::InputError if the link poses do not have link `link`).
+  Eigen::Isometry3d Pose() const;
 
  private:
   std::shared_ptr<const TriangleMesh> mesh_;
