@@ -3,21 +3,13 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
-#include <fstream>
 #include <string>
 
+#include "bench_util.h"
 #include "pliant/fem/sofa_scenes.h"
 
 namespace pliant::fem {
 namespace {
-
-long PeakRssKb() {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  while (std::getline(in, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6));
-  return -1;
-}
 
 void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
   for (auto _ : bench) {
@@ -45,11 +37,11 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
     }
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
     bench.counters["steps_per_s"] = 1000 / (force + assembly + solve);
-    bench.counters["force_ms"] = force;
-    bench.counters["assembly_ms"] = assembly;
-    bench.counters["solve_ms"] = solve;
+    bench.counters["force_ms_per_step"] = force;  // seconds per 1000 steps = ms per step
+    bench.counters["assembly_ms_per_step"] = assembly;
+    bench.counters["solve_ms_per_step"] = solve;
     bench.counters["cg_iter"] = iterations / 1000.0;
-    bench.counters["peak_rss_MB"] = PeakRssKb() / 1024.0;
+    bench.counters["peak_rss_MB"] = bench::PeakRssMb();
     std::printf("%s: tip (%.8f %.8f %.8f) [SOFA 4.59849967 34.5572031 -22.6027094], max|u| %.7f "
                 "[28.1370718], mean|u| %.7f [12.5093502]\n",
                 std::string(FemMethodName(method)).c_str(), tip.x(), tip.y(), tip.z(), max_u,
@@ -59,6 +51,38 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
 }
 BENCHMARK_CAPTURE(BM_SofaCantilever, large, FemMethod::kLarge)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SofaCantilever, polar, FemMethod::kPolar)->Unit(benchmark::kMillisecond);
+
+// Kernels of one cantilever step.
+void BM_CantileverKernel(benchmark::State& bench, int which) {
+  SofaScene scene = MakeSofaCantilever(FemMethod::kLarge);
+  SoftBody& body = *scene.body;
+  BlockSparseMatrix a = body.MakeMatrix();
+  Eigen::VectorXd x = body.fem().rest_positions() + 0.1 * Eigen::VectorXd::Random(body.num_dofs());
+  Eigen::VectorXd f(x.size()), y(x.size());
+  body.ComputeForce(x, f);
+  body.AssembleStiffness(0.0011, TangentKind::kCorotational, a);
+  body.FinishSystem(1.001, a);
+  ConjugateGradient cg;
+  for (auto _ : bench) {
+    switch (which) {
+      case 0: body.ComputeForce(x, f); break;
+      case 1: body.AssembleStiffness(0.0011, TangentKind::kCorotational, a); break;
+      case 2: a.Multiply(x, y); break;
+      case 3: {
+        y.setZero();
+        cg.Solve(a, false, f, y, CgOptions{25, 1e-30, 1e-30});
+        break;
+      }
+      case 4: body.FinishSystem(1.001, a); break;
+    }
+  }
+  bench.counters["blocks"] = a.num_blocks();
+}
+BENCHMARK_CAPTURE(BM_CantileverKernel, force_large, 0)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CantileverKernel, assemble, 1)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CantileverKernel, spmv, 2)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CantileverKernel, cg25, 3)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CantileverKernel, finish_system, 4)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace pliant::fem

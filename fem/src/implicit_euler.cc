@@ -40,10 +40,9 @@ StepReport ImplicitEulerSolver::Step(SoftBodyState& state) {
   StepReport report;
   const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
   const auto t0 = Clock::now();
-  body_.ComputeForce(state.x, f_);
+  // a = h (h + ak) K (with the forces, in one element pass); kv = a v = h (h + ak) K v.
+  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_);
   const auto t1 = Clock::now();
-  // a = h (h + ak) K; kv = a v = h (h + ak) K v.
-  body_.AssembleStiffness(h * (h + ak), TangentKind::kCorotational, a_);
   a_.Multiply(state.v, kv_);
   b_ = h * f_ - kv_ - (h * am) * body_.mass().cwiseProduct(state.v);
   body_.ProjectFixed(b_);

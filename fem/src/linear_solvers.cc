@@ -15,9 +15,9 @@ CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditio
   const Eigen::Index n = b.size();
   PLIANT_ASSERT(x.size() == n);
   r_.resize(n);
-  z_.resize(n);
   p_.resize(n);
   q_.resize(n);
+  if (preconditioner) z_.resize(n);
   CgResult result;
   const double norm_b = b.norm();
   if (norm_b == 0) {
@@ -25,32 +25,42 @@ CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditio
     result.converged = true;
     return result;
   }
-  a(x, q_);
-  r_ = b - q_;
+  if (x.isZero(0)) {
+    r_ = b;  // SOFA's default start: x0 = 0, saves one product
+  } else {
+    a(x, q_);
+    r_ = b - q_;
+  }
   double rr = r_.squaredNorm();
   const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
   double rho = 0;
+  double* xp = x.data();
+  double* rp = r_.data();
+  double* pp = p_.data();
+  const double* qp = q_.data();
   for (int it = 0; it < options.max_iterations; ++it) {
     if (rr <= tol2) break;
+    const double* zp = rp;
+    double rho_new = rr;
     if (preconditioner) {
       preconditioner(r_, z_);
-    } else {
-      z_ = r_;
+      zp = z_.data();
+      rho_new = r_.dot(z_);
     }
-    const double rho_new = r_.dot(z_);
-    if (it == 0) {
-      p_ = z_;
-    } else {
-      p_ = z_ + (rho_new / rho) * p_;
-    }
+    const double beta = it == 0 ? 0.0 : rho_new / rho;
+    for (Eigen::Index k = 0; k < n; ++k) pp[k] = zp[k] + beta * pp[k];
     rho = rho_new;
     a(p_, q_);
     const double den = p_.dot(q_);
     if (!(den > options.threshold)) break;
     const double alpha = rho / den;
-    x += alpha * p_;
-    r_ -= alpha * q_;
-    rr = r_.squaredNorm();
+    double rr_new = 0;
+    for (Eigen::Index k = 0; k < n; ++k) {  // fused update: one pass over x, r, p, q
+      xp[k] += alpha * pp[k];
+      rp[k] -= alpha * qp[k];
+      rr_new += rp[k] * rp[k];
+    }
+    rr = rr_new;
     result.iterations = it + 1;
   }
   result.relative_residual = std::sqrt(rr) / norm_b;

@@ -79,6 +79,21 @@ void SoftBody::ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
   f.setZero();
   fem_.AddForce(x, data_, f);
+  AddNodalForces(x, f);
+}
+
+void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
+                                        double k_factor, BlockSparseMatrix& a) {
+  PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
+  PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
+  f.setZero();
+  a.SetZero();
+  fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a);
+  AddNodalForces(x, f);
+  AddContactStiffness(k_factor, a);
+}
+
+void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   if (gravity_enabled_) {
     for (int i = 0; i < num_nodes(); ++i) f.segment<3>(3 * i) += mass_[3 * i] * gravity_;
   }
@@ -105,14 +120,17 @@ void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseM
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   a.SetZero();
   fem_.AddStiffness(data_, kind, k_factor, slots_, a);
-  if (plane_) {
-    const Vec3& n = plane_->normal;
-    const Mat3 k = (k_factor * plane_->stiffness) * n * n.transpose();
-    for (int i : contact_nodes_) {
-      double* b = a.block(a.diagonal_block(i));
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) b[3 * r + c] += k(r, c);
-    }
+  AddContactStiffness(k_factor, a);
+}
+
+void SoftBody::AddContactStiffness(double k_factor, BlockSparseMatrix& a) const {
+  if (!plane_) return;
+  const Vec3& n = plane_->normal;
+  const Mat3 k = (k_factor * plane_->stiffness) * n * n.transpose();
+  for (int i : contact_nodes_) {
+    double* b = a.block(a.diagonal_block(i));
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) b[3 * r + c] += k(r, c);
   }
 }
 

@@ -1,6 +1,7 @@
 #include "pliant/fem/static_newton.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 #include "pliant/core/error.h"
@@ -39,7 +40,7 @@ StaticNewtonSolver::StaticNewtonSolver(SoftBody& body, const StaticNewtonOptions
   f_trial_.resize(n);
 }
 
-bool StaticNewtonSolver::SolveLinear(NewtonReport& report) {
+bool StaticNewtonSolver::SolveLinear(double eta, NewtonReport& report) {
   // Assembles K at the last ComputeForce (the current iterate) and solves K dx = f.
   for (int attempt = 0; attempt < 2; ++attempt) {
     const TangentKind kind = attempt == 0 ? options_.tangent : TangentKind::kCorotational;
@@ -54,6 +55,7 @@ bool StaticNewtonSolver::SolveLinear(NewtonReport& report) {
         if (ok) cholmod_.Solve(f_, dx_);
         break;
       case LinearSolverKind::kFactorPcg: {
+        factor_pcg_.set_tolerance(eta);
         const FactorPcgResult r = factor_pcg_.Solve(k_, f_, dx_);
         ok = r.ok;
         report.linear_iterations += r.iterations;
@@ -61,7 +63,9 @@ bool StaticNewtonSolver::SolveLinear(NewtonReport& report) {
         break;
       }
       case LinearSolverKind::kCg: {
-        const CgResult r = cg_.Solve(k_, /*jacobi=*/true, f_, dx_, options_.cg);
+        CgOptions cg = options_.cg;
+        cg.tolerance = eta;
+        const CgResult r = cg_.Solve(k_, /*jacobi=*/true, f_, dx_, cg);
         ok = r.converged;
         report.linear_iterations += r.iterations;
         break;
@@ -94,7 +98,9 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
       report.status = NewtonStatus::kDiverged;
       break;
     }
-    if (!SolveLinear(report)) {
+    const double eta =
+        std::clamp(norm_f / load, options_.linear_tolerance_min, 1e-2);
+    if (!SolveLinear(eta, report)) {
       report.status = NewtonStatus::kLinearSolverFailed;
       body_.ComputeForce(state.x, f_);
       break;

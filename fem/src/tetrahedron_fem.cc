@@ -4,9 +4,11 @@
 #include <limits>
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "pliant/core/error.h"
+#include "simd_dispatch_internal.h"
 
 namespace pliant::fem {
 namespace {
@@ -87,6 +89,27 @@ Mat3 PolarRotation(const Mat3& f) {
   return x;
 }
 
+Mat3 PolarRotationWarm(const Mat3& f, const Mat3& guess) {
+  // Newton on the rotation: with Y = Q^T F, the polar Q makes Y symmetric; linearising
+  // Q <- Q exp([w]x) gives (tr(Ys) I - Ys) w = 2 axial(skew Y). Quadratic convergence from a
+  // nearby guess (the previous step's rotation): one or two iterations per step.
+  Mat3 q = guess;
+  for (int it = 0; it < 8; ++it) {
+    const Mat3 y = q.transpose() * f;
+    const Vec3 rhs(y(2, 1) - y(1, 2), y(0, 2) - y(2, 0), y(1, 0) - y(0, 1));
+    Mat3 m = -0.5 * (y + y.transpose());
+    m.diagonal().array() += y.trace();
+    // Away from the solution M may be indefinite: use the robust iteration instead.
+    if (!(m.determinant() > 0) || !(m(0, 0) > 0)) break;
+    const Vec3 w = m.inverse() * rhs;
+    const double angle = w.norm();
+    if (angle > 0.5) break;
+    if (angle > 0) q = q * Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
+    if (angle < 1e-13) return q;
+  }
+  return PolarRotation(f);
+}
+
 Mat3 InvertibleRotation(const Mat3& f, bool* inverted) {
   Eigen::JacobiSVD<Mat3> svd(f, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Mat3 u = svd.matrixU();
@@ -151,8 +174,10 @@ TetFemData TetrahedronFem::MakeData() const {
   return d;
 }
 
-void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
-                              Eigen::VectorXd& f) const {
+template <bool kStiffness>
+void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
+                               double scale, const std::array<int, 16>* slots,
+                               BlockSparseMatrix* matrix) const {
   PLIANT_ASSERT(x.size() == 3 * num_nodes_ && f.size() == 3 * num_nodes_);
   PLIANT_ASSERT(data.rotation.size() == elements_.size());
   const double* xp = x.data();
@@ -179,7 +204,8 @@ void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
         break;
       }
       case FemMethod::kPolar:
-        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotation(F);
+        // Warm start from the previous rotation (exact polar factor at convergence).
+        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotationWarm(F, r);
         break;
       case FemMethod::kSvd:
         r = InvertibleRotation(F, nullptr);
@@ -201,8 +227,21 @@ void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
     Vec3Map(fp + 3 * el.nodes[2]) += h.col(1);
     Vec3Map(fp + 3 * el.nodes[3]) += h.col(2);
     Vec3Map(fp + 3 * el.nodes[0]) -= h.col(0) + h.col(1) + h.col(2);
+    if constexpr (kStiffness) AddCorotationalBlocks(el, r, scale, slots[e], *matrix);
   }
   data.num_inverted = num_inverted;
+}
+
+PLIANT_FEM_HOT void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
+                                             Eigen::VectorXd& f) const {
+  ForceLoop<false>(x, data, f, 0.0, nullptr, nullptr);
+}
+
+PLIANT_FEM_HOT void TetrahedronFem::AddForceAndStiffness(
+    const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
+    std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const {
+  PLIANT_ASSERT(slots.size() == elements_.size());
+  ForceLoop<true>(x, data, f, scale, slots.data(), &matrix);
 }
 
 std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
@@ -222,7 +261,25 @@ std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
   return slots;
 }
 
-void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
+void TetrahedronFem::AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
+                                           const std::array<int, 16>& slot,
+                                           BlockSparseMatrix& matrix) {
+  // K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g.
+  const Grad g = Gradients(el);
+  Grad hh;
+  hh.noalias() = r * g;
+  const double vl = scale * el.volume * el.lambda, vm = scale * el.volume * el.mu;
+  for (int a = 0; a < 4; ++a) {
+    const Vec3 la = vl * hh.col(a), ma = vm * hh.col(a);
+    for (int b = a; b < 4; ++b) {
+      Mat3 k = la * hh.col(b).transpose() + hh.col(b) * ma.transpose();
+      k.diagonal().array() += vm * g.col(a).dot(g.col(b));
+      AddElementBlock(matrix, slot[4 * a + b], k);
+    }
+  }
+}
+
+PLIANT_FEM_HOT void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
                                   std::span<const std::array<int, 16>> slots,
                                   BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
@@ -236,6 +293,9 @@ void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, doub
     const double v = el.volume * scale;
     const std::array<int, 16>& slot = slots[e];
     if (exact) {
+      // K_ab = V (2 mu (g_a . g_b) I + lambda h_a h_b^T + c G_a M^-1 G_b^T), with h = R g,
+      // G_a = R [g_a]x, M = tr(S) I - S, c = lambda tr(S - I) - 2 mu: the dR term of the
+      // header's dP, written per block (dR g_a = -R [g_a]x w, w = -M^-1 G_b^T dx_b).
       const Mat3& s = data.stretch[e];
       const double tr_s = s.trace();
       Mat3 m = -s;
@@ -244,40 +304,29 @@ void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, doub
       // (tr S I - S) is singular only when two singular values sum to zero (flattened
       // element); there the rotation derivative is undefined and is left out.
       const bool has_dr = std::abs(det_m) > 1e-12 * std::pow(std::abs(tr_s) + 1e-300, 3);
-      const Mat3 m_inv = has_dr ? Mat3(m.inverse()) : Mat3::Zero();
       const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
-      Eigen::Matrix<double, 3, 12> dp_g[4];  // dp_g[a].col(3 b + k) = dP(e_k g_b^T) g_a
-      for (int b = 0; b < 4; ++b) {
-        for (int k = 0; k < 3; ++k) {
-          const Vec3 rk = r.row(k).transpose();  // R^T e_k
-          Mat3 rtdf = rk * g.col(b).transpose();
-          const Mat3 skew = rtdf - rtdf.transpose();
-          const Vec3 w = m_inv * Vec3(skew(2, 1), skew(0, 2), skew(1, 0));
-          Mat3 wx;
-          wx << 0, -w.z(), w.y(), w.z(), 0, -w.x(), -w.y(), w.x(), 0;
-          Mat3 dp = coef * (r * wx);
-          dp.row(k) += 2 * el.mu * g.col(b).transpose();
-          dp += (el.lambda * rk.dot(g.col(b))) * r;
-          for (int a = 0; a < 4; ++a) dp_g[a].col(3 * b + k) = dp * g.col(a);
+      const Mat3 m_inv = has_dr ? Mat3(coef * m.inverse()) : Mat3::Zero();
+      Grad hh;
+      hh.noalias() = r * g;
+      Mat3 ga[4], qa[4];
+      for (int a = 0; a < 4; ++a) {
+        Mat3 gx;
+        gx << 0, -g(2, a), g(1, a), g(2, a), 0, -g(0, a), -g(1, a), g(0, a), 0;
+        ga[a].noalias() = r * gx;
+        qa[a].noalias() = ga[a] * m_inv;
+      }
+      for (int a = 0; a < 4; ++a) {
+        for (int b = a; b < 4; ++b) {
+          Mat3 k;
+          k.noalias() = qa[a] * ga[b].transpose();
+          k.noalias() += el.lambda * hh.col(a) * hh.col(b).transpose();
+          k.diagonal().array() += 2 * el.mu * g.col(a).dot(g.col(b));
+          AddElementBlock(matrix, slot[4 * a + b], v * k);
         }
       }
-      for (int a = 0; a < 4; ++a)
-        for (int b = a; b < 4; ++b)
-          AddElementBlock(matrix, slot[4 * a + b], v * dp_g[a].middleCols<3>(3 * b));
       continue;
     }
-    // K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g.
-    Grad hh;
-    hh.noalias() = r * g;
-    const Eigen::Matrix4d c = g.transpose() * g;
-    for (int a = 0; a < 4; ++a) {
-      for (int b = a; b < 4; ++b) {
-        Mat3 k = (v * el.lambda) * hh.col(a) * hh.col(b).transpose() +
-                 (v * el.mu) * hh.col(b) * hh.col(a).transpose();
-        k.diagonal().array() += v * el.mu * c(a, b);
-        AddElementBlock(matrix, slot[4 * a + b], k);
-      }
-    }
+    AddCorotationalBlocks(el, r, scale, slot, matrix);
   }
 }
 

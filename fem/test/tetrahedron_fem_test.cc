@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include "pliant/core/error.h"
 #include "pliant/fem/boundary_conditions.h"
@@ -272,5 +273,23 @@ TEST(TetrahedronFem, PerElementYoungModulus) {
   EXPECT_NEAR(u_top - u_mid, 1000.0 / 4e5, 1e-12);
 }
 
+}  // namespace
+}  // namespace pliant::fem
+
+namespace pliant::fem {
+namespace {
+TEST(TetrahedronFem, PolarRotationWarmMatchesSvd) {
+  std::srand(11);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Mat3 q = Eigen::AngleAxisd(3.0 * trial / 50, Vec3::Random().normalized()).toRotationMatrix();
+    const Mat3 u = Mat3::Identity() + 0.3 * Mat3::Random();
+    const Mat3 f = q * (u * u.transpose()).sqrt();  // SPD stretch
+    const Mat3 exact = InvertibleRotation(f, nullptr);
+    EXPECT_LT((PolarRotation(f) - exact).norm(), 1e-12);
+    const Mat3 guess = exact * Eigen::AngleAxisd(0.1, Vec3::Random().normalized()).toRotationMatrix();
+    EXPECT_LT((PolarRotationWarm(f, guess) - exact).norm(), 1e-12);
+    EXPECT_LT((PolarRotationWarm(f, Mat3::Identity()) - exact).norm(), 1e-12);
+  }
+}
 }  // namespace
 }  // namespace pliant::fem

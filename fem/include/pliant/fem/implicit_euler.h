@@ -36,8 +36,8 @@ struct StepReport {
   bool linear_converged = true;   ///< false: CG hit its cap / factorisation failed
   bool refactorized = false;
   int inverted_elements = 0;
-  double force_seconds = 0;     ///< force evaluation (rotations) in this step
-  double assembly_seconds = 0;  ///< stiffness / system assembly
+  double force_seconds = 0;     ///< rotations, forces and element stiffness (one pass)
+  double assembly_seconds = 0;  ///< K v, right-hand side, mass and constraints
   double solve_seconds = 0;     ///< linear solve
 };
 

@@ -97,6 +97,8 @@ class FactorPcgSolver {
   int num_refactorizations() const { return cholmod_.num_factorizations(); }
   const CholmodSolver& cholmod() const { return cholmod_; }
   const FactorPcgOptions& options() const { return options_; }
+  /// Changes the CG tolerance for the next solves (inexact Newton).
+  void set_tolerance(double tolerance) { options_.tolerance = tolerance; }
 
  private:
   FactorPcgOptions options_;

@@ -59,6 +59,9 @@ class SoftBody {
   /// contact set (nodes at depth >= 0, touching included so that the tangent sees the plane)
   /// used by the next AssembleStiffness. Fixed dofs are zeroed. No allocation.
   void ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f);
+  /// ComputeForce and AssembleStiffness(k_factor, kCorotational, a) in one element pass.
+  void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
+                                BlockSparseMatrix& a);
   /// Total contact force of the last ComputeForce (N).
   const Vec3& contact_force() const { return contact_force_; }
   int num_contacts() const { return num_contacts_; }
@@ -73,6 +76,8 @@ class SoftBody {
   void ProjectFixed(Eigen::VectorXd& v) const;
 
  private:
+  void AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f);
+  void AddContactStiffness(double k_factor, BlockSparseMatrix& a) const;
   TetrahedronFem fem_;
   TetFemData data_;
   Eigen::VectorXd mass_;

@@ -6,6 +6,9 @@
 // |f(x_0)|) (the load, or the initial residual when displacements drive the problem), and
 // |dx|_inf <= displacement_tolerance * L (L = rest bounding-box diagonal). If the exact
 // tangent is not positive definite, the iteration falls back to the corotational one.
+// Iterative linear solves are inexact Newton [Eisenstat & Walker 1996]: CG stops at
+// |r| <= eta |f|, eta = clamp(|f| / F_ref, linear_tolerance_min, 1e-2), which keeps quadratic
+// convergence near the solution and wastes no CG iterations far from it.
 // Solve never throws; the status says how it ended.
 #pragma once
 
@@ -32,7 +35,8 @@ struct StaticNewtonOptions {
   TangentKind tangent = TangentKind::kExact;
   LinearSolverKind linear_solver = LinearSolverKind::kCholmod;
   CgOptions cg{2000, 1e-10, 1e-300};  ///< for kCg (Jacobi-preconditioned)
-  FactorPcgOptions factor_pcg;
+  FactorPcgOptions factor_pcg{1e-10, 100, 12};
+  double linear_tolerance_min = 1e-12;  ///< floor of eta for kCg / kFactorPcg
 };
 
 struct NewtonReport {
@@ -55,7 +59,7 @@ class StaticNewtonSolver {
   NewtonReport Solve(SoftBodyState& state);
 
  private:
-  bool SolveLinear(NewtonReport& report);
+  bool SolveLinear(double eta, NewtonReport& report);
   SoftBody& body_;
   StaticNewtonOptions options_;
   double length_ = 1;

@@ -12,7 +12,8 @@
 //  - small: R = I (linear elasticity; not invariant under rotation).
 //  - large: SOFA's "QR" frame: x axis along edge 01, z along (01 x 02), y = z x x, computed at
 //    rest (R0) and now (R1); R = R1^T R0. Not the polar rotation, but cheap and what SOFA uses.
-//  - polar: R from the polar decomposition F = R S (scaled Newton iteration [Higham 1986]).
+//  - polar: R from the polar decomposition F = R S (Newton on R warm-started from the previous
+//    rotation; scaled Newton on F [Higham 1986] when that start is too far).
 //  - svd: R = U V^T from F = U Sigma V^T, with the sign of the smallest singular value flipped
 //    when det F < 0, so that inverted elements are pushed back [Irving et al. 2004].
 // For polar/svd, P is the first Piola stress of Psi(F) = mu |S - I|^2 + lambda/2 tr(S - I)^2
@@ -101,6 +102,12 @@ class TetrahedronFem {
   void AddStiffness(const TetFemData& data, TangentKind kind, double scale,
                     std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const;
 
+  /// AddForce and AddStiffness(kCorotational) in one pass over the elements (the implicit
+  /// Euler step's need: element data and rotations are touched once).
+  void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
+                            double scale, std::span<const std::array<int, 16>> slots,
+                            BlockSparseMatrix& matrix) const;
+
   /// out += scale * K dx with the corotational tangent, matrix-free. No allocation.
   void AddStiffnessProduct(const TetFemData& data, double scale, const Eigen::VectorXd& dx,
                            Eigen::VectorXd& out) const;
@@ -109,6 +116,11 @@ class TetrahedronFem {
   double Energy(const Eigen::VectorXd& x) const;
 
  private:
+  template <bool kStiffness>
+  void ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
+                 const std::array<int, 16>* slots, BlockSparseMatrix* matrix) const;
+  static void AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
+                                    const std::array<int, 16>& slot, BlockSparseMatrix& matrix);
   int num_nodes_ = 0;
   FemMethod method_;
   Eigen::VectorXd rest_;
@@ -117,6 +129,9 @@ class TetrahedronFem {
 
 /// Polar decomposition F = R S of a 3x3 with det F > 0 (scaled Newton, [Higham 1986]).
 Mat3 PolarRotation(const Mat3& f);
+/// The same rotation by Newton iterations on R started from `guess` (a nearby rotation, e.g.
+/// the previous step's); falls back to PolarRotation when the guess is too far.
+Mat3 PolarRotationWarm(const Mat3& f, const Mat3& guess);
 /// R = U V^T from the SVD, with the smallest singular value's sign flipped when det F < 0 so
 /// that R is a rotation; `inverted` tells whether it was flipped.
 Mat3 InvertibleRotation(const Mat3& f, bool* inverted);
