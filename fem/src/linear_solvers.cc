@@ -159,7 +159,9 @@ void CholmodSolver::Analyze(const BlockSparseMatrix& a) {
   for (int c = 0; c <= n; ++c) p[c] = static_cast<int>(col_ptr[c]);
   std::copy(row_index.begin(), row_index.end(), ri);
   m.CopyValues(a);
-  m.common.supernodal = CHOLMOD_AUTO;
+  // Supernodal LL^T always: BLAS-3 speed on the large systems, and a matrix that is not
+  // positive definite is reported (a simplicial LDL^T would silently accept it).
+  m.common.supernodal = CHOLMOD_SUPERNODAL;
   m.factor = cholmod_analyze(m.matrix, &m.common);
   PLIANT_ASSERT(m.factor != nullptr, "cholmod_analyze failed, status ", m.common.status);
   ++num_analyses_;

@@ -1,0 +1,173 @@
+// Linear solvers, masses and the time/static solvers' contracts.
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include "pliant/core/error.h"
+#include "pliant/fem/implicit_euler.h"
+#include "pliant/fem/linear_solvers.h"
+#include "pliant/fem/mass.h"
+#include "pliant/fem/regular_grid.h"
+#include "pliant/fem/soft_body.h"
+#include "pliant/fem/static_newton.h"
+
+namespace pliant::fem {
+namespace {
+
+TetFemParameters Material(FemMethod method) {
+  TetFemParameters p;
+  p.young_modulus = 1e4;
+  p.poisson_ratio = 0.3;
+  p.method = method;
+  return p;
+}
+
+// A clamped beam's system matrix M + h^2 K at a deformed state: SPD, sparse.
+struct System {
+  TetMesh mesh = MakeRegularGridTetMesh({6, 3, 3}, {0, 0, 0}, {2.5, 1, 1});
+  SoftBody body{mesh, Material(FemMethod::kLarge), LumpedMassFromDensity(mesh, 100)};
+  BlockSparseMatrix a = body.MakeMatrix();
+  Eigen::VectorXd b;
+  System() {
+    body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2)));
+    std::srand(1);
+    Eigen::VectorXd x = body.fem().rest_positions() + 0.05 * Eigen::VectorXd::Random(body.num_dofs());
+    Eigen::VectorXd f(body.num_dofs());
+    body.ComputeForce(x, f);
+    body.AssembleStiffness(1e-2, TangentKind::kCorotational, a);
+    body.FinishSystem(1.0, a);
+    b = Eigen::VectorXd::Random(body.num_dofs());
+    body.ProjectFixed(b);
+  }
+};
+
+TEST(LinearSolvers, CgAndCholmodMatchDenseSolve) {
+  System s;
+  const Eigen::MatrixXd dense = s.a.ToDense();
+  const Eigen::VectorXd exact = dense.llt().solve(s.b);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(s.b.size());
+  ConjugateGradient cg;
+  const CgResult r = cg.Solve(s.a, /*jacobi=*/true, s.b, x, CgOptions{500, 1e-12, 1e-300});
+  EXPECT_TRUE(r.converged);
+  EXPECT_LT((x - exact).norm(), 1e-9 * exact.norm());
+  // Plain CG needs more iterations than Jacobi-preconditioned CG on this mass-scaled system.
+  Eigen::VectorXd x2 = Eigen::VectorXd::Zero(s.b.size());
+  const CgResult r2 = cg.Solve(s.a, false, s.b, x2, CgOptions{500, 1e-12, 1e-300});
+  EXPECT_TRUE(r2.converged);
+  CholmodSolver cholmod;
+  cholmod.Analyze(s.a);
+  ASSERT_TRUE(cholmod.Factorize(s.a));
+  Eigen::VectorXd x3;
+  cholmod.Solve(s.b, x3);
+  EXPECT_LT((x3 - exact).norm(), 1e-12 * exact.norm());
+  // The symbolic analysis is reused: new values, same pattern, no new analysis.
+  for (double& v : s.a.values()) v *= 2;
+  ASSERT_TRUE(cholmod.Factorize(s.a));
+  cholmod.Solve(s.b, x3);
+  EXPECT_LT((2 * x3 - exact).norm(), 1e-12 * exact.norm());
+  EXPECT_EQ(cholmod.num_analyses(), 1);
+  EXPECT_EQ(cholmod.num_factorizations(), 2);
+}
+
+TEST(LinearSolvers, CholmodReportsIndefiniteMatrix) {
+  System s;
+  s.a.block(s.a.diagonal_block(10))[0] = -1e6;
+  CholmodSolver cholmod;
+  EXPECT_FALSE(cholmod.Factorize(s.a));
+  EXPECT_FALSE(cholmod.has_factor());
+}
+
+TEST(LinearSolvers, FactorPcgReusesTheFactorAndMatchesDirect) {
+  System s;
+  FactorPcgSolver pcg(FactorPcgOptions{1e-12, 50, 6});
+  Eigen::VectorXd x;
+  FactorPcgResult r = pcg.Solve(s.a, s.b, x);
+  EXPECT_TRUE(r.refactorized);
+  EXPECT_EQ(pcg.num_refactorizations(), 1);
+  // The matrix drifts by a few percent: CG with the old factor converges in a few iterations.
+  BlockSparseMatrix drifted = s.a;
+  for (size_t k = 0; k < drifted.values().size(); ++k) drifted.values()[k] *= 1.0 + 0.02 * std::sin(k);
+  // keep it symmetric: the diagonal blocks must stay symmetric
+  for (int i = 0; i < drifted.num_block_rows(); ++i) {
+    double* d = drifted.block(drifted.diagonal_block(i));
+    d[1] = d[3];
+    d[2] = d[6];
+    d[5] = d[7];
+  }
+  const Eigen::VectorXd exact = drifted.ToDense().llt().solve(s.b);
+  r = pcg.Solve(drifted, s.b, x);
+  EXPECT_FALSE(r.refactorized);
+  EXPECT_GT(r.iterations, 0);
+  EXPECT_LT(r.iterations, 15);
+  EXPECT_LT((x - exact).norm(), 1e-10 * exact.norm());
+  EXPECT_EQ(pcg.num_refactorizations(), 1);
+}
+
+TEST(Mass, LumpedFromDensityAndUniform) {
+  const TetMesh mesh = MakeRegularGridTetMesh({3, 4, 5}, {0, 0, 0}, {1, 2, 3});
+  const Eigen::VectorXd m = LumpedMassFromDensity(mesh, 0.2);
+  EXPECT_NEAR(m.sum(), 0.2 * 6, 1e-12);
+  // A corner node of the 6-tet cut belongs to 1 or 2 tets of its hex; an interior node to many.
+  EXPECT_GT(m.maxCoeff(), 3 * m.minCoeff());
+  const Eigen::VectorXd u = UniformMass(60, 3.0);
+  EXPECT_NEAR(u.sum(), 3.0, 1e-12);
+  EXPECT_THROW(LumpedMassFromDensity(mesh, 0), core::InputError);
+  EXPECT_THROW(UniformMass(10, -1), core::InputError);
+}
+
+TEST(StaticNewton, ReportsNonConvergenceWithoutThrowing) {
+  System s;
+  s.body.SetGravity(Vec3(0, 0, -9.81));
+  StaticNewtonOptions options;
+  options.max_iterations = 1;
+  StaticNewtonSolver solver(s.body, options);
+  SoftBodyState state = s.body.RestState();
+  state.x += 0.2 * Eigen::VectorXd::Random(state.x.size());
+  s.body.ProjectFixed(state.x);  // no-op for the positions' meaning, just perturbed
+  NewtonReport r;
+  EXPECT_NO_THROW(r = solver.Solve(state));
+  EXPECT_EQ(r.status, NewtonStatus::kMaxIterations);
+  EXPECT_EQ(r.iterations, 1);
+}
+
+TEST(ImplicitEuler, DampedMotionSettlesOnStaticEquilibrium) {
+  // The dynamic solver's rest state must be the static solver's equilibrium (same forces).
+  const TetMesh mesh = MakeRegularGridTetMesh({7, 3, 3}, {0, 0, 0}, {3, 1, 1});
+  // polar and svd: conservative forces with an exact tangent. (Newton on `large` has only the
+  // approximate R K R^T tangent and stalls under large rotations; see docs/fem.md.)
+  for (FemMethod method : {FemMethod::kPolar, FemMethod::kSvd}) {
+    SoftBody body(mesh, Material(method), LumpedMassFromDensity(mesh, 100));
+    body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2)));
+    body.SetGravity(Vec3(0, 0, -9.81));
+    SoftBodyState dynamic = body.RestState(), statics = body.RestState();
+    ImplicitEulerOptions options;
+    options.dt = 0.01;
+    options.rayleigh_mass = 5;
+    options.rayleigh_stiffness = 0.01;
+    options.linear_solver = LinearSolverKind::kCholmod;
+    ImplicitEulerSolver euler(body, options);
+    for (int step = 0; step < 1500; ++step) euler.Step(dynamic);
+    StaticNewtonSolver newton(body, {});
+    const NewtonReport nr = newton.Solve(statics);
+    ASSERT_EQ(nr.status, NewtonStatus::kConverged)
+        << FemMethodName(method) << " " << NewtonStatusName(nr.status) << " residual "
+        << nr.residual << " increment " << nr.increment;
+    const double tip = (statics.x - body.fem().rest_positions()).lpNorm<Eigen::Infinity>();
+    EXPECT_GT(tip, 1e-2);
+    EXPECT_LT((dynamic.x - statics.x).lpNorm<Eigen::Infinity>(), 1e-6 * tip)
+        << FemMethodName(method);
+    EXPECT_LT(dynamic.v.lpNorm<Eigen::Infinity>(), 1e-5 * tip);
+  }
+}
+
+TEST(ImplicitEuler, RejectsBadOptions) {
+  System s;
+  ImplicitEulerOptions o;
+  o.dt = 0;
+  EXPECT_THROW(ImplicitEulerSolver(s.body, o), core::InputError);
+  o.dt = 0.01;
+  o.rayleigh_mass = -1;
+  EXPECT_THROW(ImplicitEulerSolver(s.body, o), core::InputError);
+}
+
+}  // namespace
+}  // namespace pliant::fem
