@@ -1,10 +1,10 @@
 // Hot-path timings of the hand module (S5FH right hand, 20 joints, 9 motors, 5 fingertips).
 //   FK + J_h + J_hm for all five fingertips: target < 5 us.
 //   One CLIK iteration (FK + Jacobians + error + m_dot + limits): target < 10 us.
+#include <benchmark/benchmark.h>
+
 #include <filesystem>
 #include <random>
-
-#include <benchmark/benchmark.h>
 
 #include "pliant/hand/clik.h"
 #include "pliant/hand/internal_forces.h"
@@ -20,9 +20,7 @@ const HandModel& Model() {
   return model;
 }
 
-Eigen::VectorXd MidMotors() {
-  return 0.5 * (Model().motor_lower() + Model().motor_upper());
-}
+Eigen::VectorXd MidMotors() { return 0.5 * (Model().motor_lower() + Model().motor_upper()); }
 
 void BM_ForwardKinematicsAndJacobians(benchmark::State& state) {
   const HandModel& model = Model();

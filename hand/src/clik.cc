@@ -123,8 +123,8 @@ void ClikController::Step(const Eigen::Ref<const Eigen::VectorXd>& m,
 ClikSolveResult ClikController::Solve(const Eigen::Ref<const Eigen::VectorXd>& m0,
                                       const Eigen::Ref<const Eigen::Matrix3Xd>& x_d,
                                       int max_iterations, double tolerance) {
-  PLIANT_CHECK_INPUT(max_iterations > 0, SourceLocation{}, "ClikController::Solve: max_iterations = ",
-                     max_iterations, " must be > 0");
+  PLIANT_CHECK_INPUT(max_iterations > 0, SourceLocation{},
+                     "ClikController::Solve: max_iterations = ", max_iterations, " must be > 0");
   ClikSolveResult result;
   result.m = m0;
   for (int k = 0; k < model_.num_motors() && k < m0.size(); ++k) {

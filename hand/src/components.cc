@@ -58,9 +58,9 @@ void SchunkHand::Init() {
                          " (one per fingertip)");
       options.fingertips.clear();
       for (int f = 0; f < model->num_fingertips(); ++f) {
-        options.fingertips.push_back(
-            {model->fingertips()[f].name, model->links()[model->fingertips()[f].link].name,
-             fingertipPoints()[f]});
+        options.fingertips.push_back({model->fingertips()[f].name,
+                                      model->links()[model->fingertips()[f].link].name,
+                                      fingertipPoints()[f]});
       }
       model = std::make_unique<HandModel>(HandModel::FromUrdfFile(path, options));
     }
@@ -72,7 +72,8 @@ void SchunkHand::Init() {
   const int nm = model->num_motors();
   if (motorPositions().empty()) {
     std::vector<double> m(nm);
-    for (int k = 0; k < nm; ++k) m[k] = std::isfinite(model->motors()[k].lower) ? model->motors()[k].lower : 0.0;
+    for (int k = 0; k < nm; ++k)
+      m[k] = std::isfinite(model->motors()[k].lower) ? model->motors()[k].lower : 0.0;
     motorPositions.edit() = m;
   }
   PLIANT_CHECK_INPUT(static_cast<int>(motorPositions().size()) == nm, Where(motorPositions, *this),
@@ -168,16 +169,16 @@ void CLIKController::Init() {
     fingers_.push_back(f);
   }
   ClikOptions options;
-  options.method = method() == ClikScheme::transpose ? ClikMethod::kTranspose
-                                                    : ClikMethod::kDampedLeastSquares;
+  options.method =
+      method() == ClikScheme::transpose ? ClikMethod::kTranspose : ClikMethod::kDampedLeastSquares;
   options.rate = rate();
   options.gain = gain();
   options.damping = damping();
   options.fingers = fingers_;
   auto limits = [&](const core::Field<std::vector<double>>& field) {
     PLIANT_CHECK_INPUT(field().empty() || static_cast<int>(field().size()) == nm,
-                       Where(field, *this), Describe(), ": ", field.name(), " has ",
-                       field().size(), " values, expected ", nm, " (one per motor) or none");
+                       Where(field, *this), Describe(), ": ", field.name(), " has ", field().size(),
+                       " values, expected ", nm, " (one per motor) or none");
     return ToEigen(field());
   };
   options.lower = limits(lowerLimits);
@@ -188,7 +189,8 @@ void CLIKController::Init() {
   } catch (const InputError& e) {
     throw InputError(location(), Describe() + ": " + e.message());
   }
-  command_ = hand->motor_positions().cwiseMax(clik_->options().lower).cwiseMin(clik_->options().upper);
+  command_ =
+      hand->motor_positions().cwiseMax(clik_->options().lower).cwiseMin(clik_->options().upper);
   measured_ = command_;
   next_ = command_;
   x_d_ = Eigen::Matrix3Xd::Zero(3, model.num_fingertips());
@@ -231,8 +233,8 @@ void CLIKController::Tick() {
 void CLIKController::Solve(const core::StepContext& context) {
   const std::vector<Vec3>& x_d = targets->positions();
   if (x_d.size() != fingers_.size()) {
-    SetInvalid(core::StrCat("targets has ", x_d.size(), " positions for ", fingers_.size(),
-                            " fingers"));
+    SetInvalid(
+        core::StrCat("targets has ", x_d.size(), " positions for ", fingers_.size(), " fingers"));
     return;
   }
   for (size_t i = 0; i < fingers_.size(); ++i) {

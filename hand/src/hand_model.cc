@@ -1,5 +1,9 @@
 #include "pliant/hand/hand_model.h"
 
+#include <console_bridge/console.h>
+#include <tinyxml2.h>
+#include <urdf_parser/urdf_parser.h>
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -10,10 +14,6 @@
 #include <map>
 #include <mutex>
 #include <set>
-
-#include <console_bridge/console.h>
-#include <tinyxml2.h>
-#include <urdf_parser/urdf_parser.h>
 
 #include "pliant/core/error.h"
 #include "stl_reader_internal.h"
@@ -46,10 +46,10 @@ std::mutex& ConsoleMutex() {
 
 Eigen::Isometry3d ToIsometry(const urdf::Pose& pose) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y,
-                                  pose.rotation.z)
-                   .normalized()
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z)
+          .normalized()
+          .toRotationMatrix();
   X.translation() << pose.position.x, pose.position.y, pose.position.z;
   return X;
 }
@@ -101,13 +101,12 @@ HandModel HandModel::FromUrdfString(const std::string& xml, const std::string& s
   std::vector<std::pair<std::string, int>> link_elements;
   std::vector<std::pair<std::string, int>> joint_elements;
   std::map<std::string, int> link_lines, joint_lines;
-  for (const tinyxml2::XMLElement* e = robot->FirstChildElement(); e;
-       e = e->NextSiblingElement()) {
+  for (const tinyxml2::XMLElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string_view tag = e->Name();
     if (tag != "link" && tag != "joint") continue;
     const char* name = e->Attribute("name");
-    PLIANT_CHECK_INPUT(name != nullptr && *name != '\0', at(e->GetLineNum()),
-                       "malformed URDF: <", tag, "> without a name");
+    PLIANT_CHECK_INPUT(name != nullptr && *name != '\0', at(e->GetLineNum()), "malformed URDF: <",
+                       tag, "> without a name");
     auto& lines = tag == "link" ? link_lines : joint_lines;
     PLIANT_CHECK_INPUT(lines.emplace(name, e->GetLineNum()).second, at(e->GetLineNum()),
                        "malformed URDF: duplicate ", tag, " name '", name, "' (first on line ",
@@ -123,8 +122,8 @@ HandModel HandModel::FromUrdfString(const std::string& xml, const std::string& s
          e = e->NextSiblingElement("joint")) {
       if (const tinyxml2::XMLElement* mimic = e->FirstChildElement("mimic")) {
         const char* target = mimic->Attribute("joint");
-        PLIANT_CHECK_INPUT(target != nullptr && *target != '\0', at(mimic->GetLineNum()),
-                           "joint '", e->Attribute("name"), "': <mimic> needs a joint attribute");
+        PLIANT_CHECK_INPUT(target != nullptr && *target != '\0', at(mimic->GetLineNum()), "joint '",
+                           e->Attribute("name"), "': <mimic> needs a joint attribute");
         PLIANT_CHECK_INPUT(joint_lines.count(target) > 0, at(mimic->GetLineNum()), "joint '",
                            e->Attribute("name"), "' mimics joint '", target,
                            "', which does not exist");
@@ -230,10 +229,10 @@ HandModel HandModel::FromUrdfString(const std::string& xml, const std::string& s
     for (const urdf::VisualSharedPtr& visual : l->visual_array) {
       if (!visual || !visual->geometry || visual->geometry->type != urdf::Geometry::MESH) continue;
       const auto* mesh = static_cast<const urdf::Mesh*>(visual->geometry.get());
-      link.meshes.push_back(VisualMesh{
-          .path = ResolveMeshPath(mesh->filename, options.mesh_directory),
-          .X_LV = ToIsometry(visual->origin),
-          .scale = Eigen::Vector3d(mesh->scale.x, mesh->scale.y, mesh->scale.z)});
+      link.meshes.push_back(
+          VisualMesh{.path = ResolveMeshPath(mesh->filename, options.mesh_directory),
+                     .X_LV = ToIsometry(visual->origin),
+                     .scale = Eigen::Vector3d(mesh->scale.x, mesh->scale.y, mesh->scale.z)});
     }
   }
   model.Finalize(options);
@@ -264,8 +263,8 @@ void HandModel::Finalize(const HandModelOptions& options) {
       PLIANT_CHECK_INPUT(MotorIndex(name) < 0, file, "motor_order names '", name, "' twice");
       motors_.push_back(Motor{.name = name, .joint = j});
     }
-    PLIANT_CHECK_INPUT(motors_.size() == actuated.size(), file, "motor_order has ",
-                       motors_.size(), " names but the URDF has ", actuated.size(),
+    PLIANT_CHECK_INPUT(motors_.size() == actuated.size(), file, "motor_order has ", motors_.size(),
+                       " names but the URDF has ", actuated.size(),
                        " actuated joints: ", JoinNames(actuated_names));
   }
   const int nm = num_motors();
@@ -370,7 +369,8 @@ void HandModel::Finalize(const HandModelOptions& options) {
       tip.p_LT = *spec.p_LT;
     } else {
       PLIANT_CHECK_INPUT(!links_[l].meshes.empty(), file, "fingertip '", spec.name, "': link '",
-                         spec.link, "' has no visual mesh, so the default tip point (the mesh "
+                         spec.link,
+                         "' has no visual mesh, so the default tip point (the mesh "
                          "tip along local +x) is undefined; give the point explicitly");
       double x_max = -kInf;
       for (const VisualMesh& mesh : links_[l].meshes) {
@@ -425,8 +425,8 @@ Eigen::VectorXd HandModel::motor_velocity_limit() const {
 
 Eigen::VectorXd HandModel::JointPositions(const Eigen::Ref<const Eigen::VectorXd>& m) const {
   PLIANT_CHECK_INPUT(m.size() == num_motors(), SourceLocation{},
-                     "HandModel::JointPositions: motor vector has size ", m.size(),
-                     ", expected ", num_motors(), " (one per motor of '", name_, "')");
+                     "HandModel::JointPositions: motor vector has size ", m.size(), ", expected ",
+                     num_motors(), " (one per motor of '", name_, "')");
   return synergy_ * m + synergy_offset_;
 }
 
@@ -443,9 +443,7 @@ int FindByName(const std::vector<T>& items, std::string_view name) {
 int HandModel::JointIndex(std::string_view name) const { return FindByName(joints_, name); }
 int HandModel::MotorIndex(std::string_view name) const { return FindByName(motors_, name); }
 int HandModel::LinkIndex(std::string_view name) const { return FindByName(links_, name); }
-int HandModel::FingertipIndex(std::string_view name) const {
-  return FindByName(fingertips_, name);
-}
+int HandModel::FingertipIndex(std::string_view name) const { return FindByName(fingertips_, name); }
 
 int HandModel::FingertipIndexOrThrow(std::string_view name) const {
   const int f = FingertipIndex(name);

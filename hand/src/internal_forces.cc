@@ -1,8 +1,7 @@
 #include "pliant/hand/internal_forces.h"
 
-#include <algorithm>
-
 #include <Eigen/SVD>
+#include <algorithm>
 
 #include "pliant/core/error.h"
 

@@ -9,7 +9,8 @@ std::string Prefix(Side side) { return side == Side::kRight ? "Right_Hand_" : "L
 HandModelOptions ModelOptions(Side side) {
   HandModelOptions options;
   const std::string prefix = Prefix(side);
-  for (std::string_view name : kChannelNames) options.motor_order.push_back(prefix + std::string(name));
+  for (std::string_view name : kChannelNames)
+    options.motor_order.push_back(prefix + std::string(name));
   for (size_t f = 0; f < kFingerNames.size(); ++f) {
     options.fingertips.push_back(FingertipSpec{.name = std::string(kFingerNames[f]),
                                                .link = prefix + std::string(kDistalLinks[f])});
@@ -18,8 +19,7 @@ HandModelOptions ModelOptions(Side side) {
 }
 
 std::string UrdfPath(const std::string& data_dir, Side side) {
-  return (std::filesystem::path(data_dir) /
-          (side == Side::kRight ? "s5fh.urdf" : "s5fh_left.urdf"))
+  return (std::filesystem::path(data_dir) / (side == Side::kRight ? "s5fh.urdf" : "s5fh_left.urdf"))
       .string();
 }
 

@@ -18,8 +18,8 @@ SimulatedSvhDriver::SimulatedSvhDriver(SimulatedSvhDriverOptions options)
     for (std::string_view name : s5fh::kChannelNames) names_.emplace_back(name);
     if (options.lower.size() == 0) options.lower = Eigen::VectorXd::Zero(s5fh::kNumChannels);
     if (options.upper.size() == 0) {
-      options.upper = Eigen::Map<const Eigen::VectorXd>(s5fh::kChannelRange.data(),
-                                                        s5fh::kNumChannels);
+      options.upper =
+          Eigen::Map<const Eigen::VectorXd>(s5fh::kChannelRange.data(), s5fh::kNumChannels);
     }
   } else {
     names_ = options.channel_names;
@@ -40,9 +40,8 @@ SimulatedSvhDriver::SimulatedSvhDriver(SimulatedSvhDriverOptions options)
   for (int c = 0; c < n; ++c) {
     PLIANT_CHECK_INPUT(lower_(c) <= upper_(c), here, "SimulatedSvhDriver: channel '", names_[c],
                        "': lower ", lower_(c), " > upper ", upper_(c));
-    PLIANT_CHECK_INPUT(std::isfinite(tau_(c)) && tau_(c) > 0, here,
-                       "SimulatedSvhDriver: channel '", names_[c], "': time_constant ", tau_(c),
-                       " s must be > 0");
+    PLIANT_CHECK_INPUT(std::isfinite(tau_(c)) && tau_(c) > 0, here, "SimulatedSvhDriver: channel '",
+                       names_[c], "': time_constant ", tau_(c), " s must be > 0");
   }
   PLIANT_CHECK_INPUT(std::isfinite(delay_) && delay_ >= 0, here,
                      "SimulatedSvhDriver: command_delay = ", delay_, " s must be >= 0");

@@ -24,12 +24,13 @@ std::vector<Eigen::Vector3d> ParseAscii(const std::string& text, const std::stri
     if (!(words >> word) || word != "vertex") continue;
     Eigen::Vector3d v;
     PLIANT_CHECK_INPUT(static_cast<bool>(words >> v.x() >> v.y() >> v.z()),
-                       (SourceLocation{path, line_number}),
-                       "STL 'vertex' needs three numbers: '", line, "'");
+                       (SourceLocation{path, line_number}), "STL 'vertex' needs three numbers: '",
+                       line, "'");
     vertices.push_back(v);
   }
   PLIANT_CHECK_INPUT(!vertices.empty() && vertices.size() % 3 == 0, SourceLocation{path},
-                     "ASCII STL has ", vertices.size(), " vertices; expected a positive multiple of 3");
+                     "ASCII STL has ", vertices.size(),
+                     " vertices; expected a positive multiple of 3");
   return vertices;
 }
 

@@ -1,10 +1,9 @@
 // Minimal STL reader (binary and ASCII): the vertices only, for the default fingertip point.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace pliant::hand::internal {
 

@@ -1,12 +1,12 @@
 #include "pliant/hand/clik.h"
 
-#include <algorithm>
-#include <iostream>
-#include <random>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <iostream>
 #include <nlopt.hpp>
+#include <random>
 
 #include "hand_test_util.h"
 #include "pliant/core/error.h"
@@ -93,8 +93,7 @@ ConvergenceStats RunReachable(ClikMethod method, double gain, const std::vector<
     stats.boundary_minima += certified;
     EXPECT_TRUE(certified) << "trial " << t << ": error " << r.errors.per_finger.transpose()
                            << " m after " << r.iterations << " steps, projected gradient "
-                           << gradient << ", m0 " << m0.transpose() << ", m "
-                           << r.m.transpose();
+                           << gradient << ", m0 " << m0.transpose() << ", m " << r.m.transpose();
   }
   EXPECT_GE(stats.converged, 0.9 * stats.trials);
   return stats;
@@ -103,8 +102,7 @@ ConvergenceStats RunReachable(ClikMethod method, double gain, const std::vector<
 void Report(const char* what, const ConvergenceStats& s) {
   std::cout << what << ": " << s.converged << "/" << s.trials << " below 0.1 mm (worst "
             << s.worst_error << " m), " << s.boundary_minima
-            << " certified boundary local minima, max steps at 1 kHz " << s.max_iterations
-            << "\n";
+            << " certified boundary local minima, max steps at 1 kHz " << s.max_iterations << "\n";
 }
 
 TEST(ClikTest, TransposeReachesReachableTargetsThumbIndexMiddle) {
@@ -119,7 +117,8 @@ TEST(ClikTest, TransposeReachesReachableTargetsAllFingers) {
 TEST(ClikTest, DampedLeastSquaresReachesReachableTargets) {
   const ConvergenceStats tim =
       RunReachable(ClikMethod::kDampedLeastSquares, 20, kThumbIndexMiddle, 40, 3);
-  const ConvergenceStats all = RunReachable(ClikMethod::kDampedLeastSquares, 20, kAllFingers, 40, 4);
+  const ConvergenceStats all =
+      RunReachable(ClikMethod::kDampedLeastSquares, 20, kAllFingers, 40, 4);
   Report("DLS, thumb-index-middle", tim);
   Report("DLS, all five", all);
   EXPECT_EQ(tim.converged, tim.trials);
@@ -198,8 +197,8 @@ TEST(ClikTest, UnreachableTargetsMatchNloptOptimum) {
       opt.set_min_objective(
           [](const std::vector<double>& x, std::vector<double>&, void* data) {
             const auto* p = static_cast<const Problem*>(data);
-            return Cost(*p->model, kThumbIndexMiddle, Eigen::Map<const Eigen::VectorXd>(x.data(), x.size()),
-                        *p->x_d);
+            return Cost(*p->model, kThumbIndexMiddle,
+                        Eigen::Map<const Eigen::VectorXd>(x.data(), x.size()), *p->x_d);
           },
           &problem);
       opt.set_xtol_abs(1e-10);
@@ -217,8 +216,8 @@ TEST(ClikTest, UnreachableTargetsMatchNloptOptimum) {
     }
     std::cout << "unreachable trial " << trial << ": CLIK residual " << std::sqrt(clik_cost)
               << " m (per finger " << r.errors.per_finger.transpose() << ", centroid "
-              << r.errors.centroid << "), NLopt best " << std::sqrt(best) << " m, "
-              << r.iterations << " steps\n";
+              << r.errors.centroid << "), NLopt best " << std::sqrt(best) << " m, " << r.iterations
+              << " steps\n";
     EXPECT_LE(clik_cost, best * (1 + 1e-4) + 1e-10) << "trial " << trial;
     EXPECT_GT(r.errors.max, 1e-3);  // really unreachable
   }
@@ -318,8 +317,9 @@ TEST(ClikTest, RefusesBadOptions) {
   bad.velocity_limit = Eigen::VectorXd::Ones(3);
   EXPECT_THAT(error_of(bad), ::testing::HasSubstr("velocity_limit has size 3, expected 9"));
   bad.velocity_limit = Eigen::VectorXd::Zero(9);
-  EXPECT_THAT(error_of(bad), ::testing::HasSubstr(
-                                 "motor 'Right_Hand_Thumb_Flexion': velocity_limit 0 rad/s must be > 0"));
+  EXPECT_THAT(
+      error_of(bad),
+      ::testing::HasSubstr("motor 'Right_Hand_Thumb_Flexion': velocity_limit 0 rad/s must be > 0"));
   ClikController clik(model, o);
   Eigen::Matrix3Xd x_d = Eigen::Matrix3Xd::Zero(3, 5);
   x_d(0, 0) = std::nan("");

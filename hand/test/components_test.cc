@@ -1,15 +1,15 @@
 // The hand plugin loaded the way a user loads it (<RequiredPlugin name="hand"/>).
 #include "pliant/hand/components.h"
 
-#include <cstdlib>
-#include <sstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <sstream>
+
 #include "hand_test_util.h"
-#include "pliant/core/registry.h"
 #include "pliant/core/plugin.h"
+#include "pliant/core/registry.h"
 #include "pliant/core/scene.h"
 
 namespace pliant::hand {
@@ -34,23 +34,23 @@ class HandComponentsTest : public ::testing::Test {
     return out.str();
   }
 
-  static std::unique_ptr<Scene> Load(const std::string& body, const std::string& file = "hand.xml") {
-    return Scene::LoadString("<Node dt='0.01'>\n<RequiredPlugin name='hand'/>\n" + body +
-                                 "</Node>\n",
-                             file);
+  static std::unique_ptr<Scene> Load(const std::string& body,
+                                     const std::string& file = "hand.xml") {
+    return Scene::LoadString(
+        "<Node dt='0.01'>\n<RequiredPlugin name='hand'/>\n" + body + "</Node>\n", file);
   }
 };
 
 TEST_F(HandComponentsTest, ClikSceneReachesThumbIndexMiddleTargets) {
   const Eigen::VectorXd m_goal = Eigen::VectorXd::Constant(9, 0.45);
-  auto scene = Load("<SchunkHand name='svh'/>\n"
-                    "<FingertipTargets name='targets' fingers='thumb index middle' positions='" +
-                    TargetText(m_goal) +
-                    "'/>\n"
-                    "<CLIKController name='clik' hand='@svh' targets='@targets'/>\n");
+  auto scene = Load(
+      "<SchunkHand name='svh'/>\n"
+      "<FingertipTargets name='targets' fingers='thumb index middle' positions='" +
+      TargetText(m_goal) +
+      "'/>\n"
+      "<CLIKController name='clik' hand='@svh' targets='@targets'/>\n");
   scene->Init();
-  EXPECT_EQ(scene->FindField("svh.fingertipNames")->ValueString(),
-            "thumb index middle ring pinky");
+  EXPECT_EQ(scene->FindField("svh.fingertipNames")->ValueString(), "thumb index middle ring pinky");
   auto* clik = scene->Find<CLIKController>("clik");
   ASSERT_NE(clik, nullptr);
   ASSERT_TRUE(scene->Step().ok);
@@ -76,13 +76,14 @@ TEST_F(HandComponentsTest, ClikSceneReachesThumbIndexMiddleTargets) {
 
 TEST_F(HandComponentsTest, ClikThroughSimulatedDriver) {
   const Eigen::VectorXd m_goal = Eigen::VectorXd::Constant(9, 0.35);
-  auto scene = Load("<SchunkHand name='svh'/>\n"
-                    "<FingertipTargets name='targets' fingers='thumb index middle' positions='" +
-                    TargetText(m_goal) +
-                    "'/>\n"
-                    "<CLIKController name='clik' hand='@svh' targets='@targets' method='dls' "
-                    "gain='10' driverTimeConstant='0.03' driverDelay='0.002' "
-                    "encoderNoise='1e-5' seed='3'/>\n");
+  auto scene = Load(
+      "<SchunkHand name='svh'/>\n"
+      "<FingertipTargets name='targets' fingers='thumb index middle' positions='" +
+      TargetText(m_goal) +
+      "'/>\n"
+      "<CLIKController name='clik' hand='@svh' targets='@targets' method='dls' "
+      "gain='10' driverTimeConstant='0.03' driverDelay='0.002' "
+      "encoderNoise='1e-5' seed='3'/>\n");
   scene->Init();
   for (int i = 0; i < 400; ++i) ASSERT_TRUE(scene->Step().ok);
   EXPECT_LT(scene->Find<CLIKController>("clik")->maxError(), 1e-4);
@@ -137,13 +138,12 @@ TEST_F(HandComponentsTest, BadInputIsReportedWithTheSceneLine) {
                      "<CLIKController name='clik' hand='@svh' targets='@t'/>\n")),
       HasSubstr("hand.xml:4: error: FingertipTargets '/t': positions has 1 points but fingers "
                 "names 2 fingers"));
-  EXPECT_THAT(
-      InitError(Load("<SchunkHand name='svh'/>\n"
-                     "<FingertipTargets name='t' fingers='thumb' positions='0 0 0'/>\n"
-                     "<CLIKController name='clik' hand='@svh' targets='@t' "
-                     "velocityLimits='1 2'/>\n")),
-      HasSubstr("hand.xml:5: error: CLIKController '/clik': velocityLimits has 2 values, "
-                "expected 9 (one per motor) or none"));
+  EXPECT_THAT(InitError(Load("<SchunkHand name='svh'/>\n"
+                             "<FingertipTargets name='t' fingers='thumb' positions='0 0 0'/>\n"
+                             "<CLIKController name='clik' hand='@svh' targets='@t' "
+                             "velocityLimits='1 2'/>\n")),
+              HasSubstr("hand.xml:5: error: CLIKController '/clik': velocityLimits has 2 values, "
+                        "expected 9 (one per motor) or none"));
 }
 
 }  // namespace

@@ -1,12 +1,12 @@
 #include "pliant/hand/hand_model.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <functional>
 #include <random>
 #include <sstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "hand_test_util.h"
 #include "pliant/core/error.h"
@@ -16,10 +16,10 @@
 namespace pliant::hand {
 namespace {
 
-using ::testing::HasSubstr;
 using test::DataDir;
 using test::LeftHand;
 using test::RightHand;
+using ::testing::HasSubstr;
 
 // Reads s5fh_synergy.csv: header "joint,<9 channels>", then 20 rows "name,<9 numbers>".
 struct SynergyCsv {
@@ -87,8 +87,12 @@ void ExpectSynergyMatchesCsv(const HandModel& model, const std::string& prefix) 
   EXPECT_EQ((S_from_model.array() != 0).count(), (csv.S.array() != 0).count());
 }
 
-TEST(HandModelTest, SynergyMatrixMatchesCsvRight) { ExpectSynergyMatchesCsv(RightHand(), "Right_Hand_"); }
-TEST(HandModelTest, SynergyMatrixMatchesCsvLeft) { ExpectSynergyMatchesCsv(LeftHand(), "Left_Hand_"); }
+TEST(HandModelTest, SynergyMatrixMatchesCsvRight) {
+  ExpectSynergyMatchesCsv(RightHand(), "Right_Hand_");
+}
+TEST(HandModelTest, SynergyMatrixMatchesCsvLeft) {
+  ExpectSynergyMatchesCsv(LeftHand(), "Left_Hand_");
+}
 
 TEST(HandModelTest, DefaultFingertipPointsAreMeshTips) {
   // README "Fingertips": mesh extent along local +x of each distal link.
@@ -130,15 +134,16 @@ TEST(HandModelTest, LeftHandIsMirrorImageOfRight) {
     // Not exact: the URDFs mirror frames by flipping axes while keeping rpy angles such as
     // 1.5707 (not pi/2), which leaves differences of ~1e-5 m.
     EXPECT_LT((left.p_WT - mirrored).cwiseAbs().maxCoeff(), 5e-5) << left.p_WT << "\nvs\n"
-                                                                   << mirrored;
+                                                                  << mirrored;
   }
 }
 
 // ---- A small generic URDF: two fingers, a mimic chain with offsets, a prismatic joint. ----
 
-std::string TwoFingerUrdf(const std::string& extra_joint_attrs = "",
-                          const std::string& mimic_b = "<mimic joint=\"a1\" multiplier=\"2\" offset=\"0.1\"/>",
-                          const std::string& mimic_c = "<mimic joint=\"b1\" multiplier=\"-0.5\" offset=\"0.2\"/>") {
+std::string TwoFingerUrdf(
+    const std::string& extra_joint_attrs = "",
+    const std::string& mimic_b = "<mimic joint=\"a1\" multiplier=\"2\" offset=\"0.1\"/>",
+    const std::string& mimic_c = "<mimic joint=\"b1\" multiplier=\"-0.5\" offset=\"0.2\"/>") {
   return R"(<?xml version="1.0"?>
 <robot name="two">
   <link name="palm"/>
@@ -157,13 +162,15 @@ std::string TwoFingerUrdf(const std::string& extra_joint_attrs = "",
     <parent link="a"/><child link="b"/>
     <origin xyz="0.04 0 0" rpy="0.1 0 0"/><axis xyz="0 1 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="2"/>
-    )" + mimic_b + R"(
+    )" + mimic_b +
+         R"(
   </joint>
   <joint name="c1" type="revolute">
     <parent link="b"/><child link="c"/>
     <origin xyz="0.03 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
     <limit lower="-1" upper="1" effort="1" velocity="2"/>
-    )" + mimic_c + R"(
+    )" + mimic_c +
+         R"(
   </joint>
   <joint name="d1" type="prismatic">
     <parent link="palm"/><child link="d"/>
@@ -186,7 +193,8 @@ HandModelOptions TwoFingerOptions() {
 }
 
 TEST(HandModelTest, GenericUrdfMimicChainComposes) {
-  const HandModel model = HandModel::FromUrdfString(TwoFingerUrdf(), "two.urdf", TwoFingerOptions());
+  const HandModel model =
+      HandModel::FromUrdfString(TwoFingerUrdf(), "two.urdf", TwoFingerOptions());
   ASSERT_EQ(model.num_joints(), 4);
   ASSERT_EQ(model.num_motors(), 2);  // a1 and d1, in document order
   EXPECT_EQ(model.motors()[0].name, "a1");
@@ -242,8 +250,8 @@ std::string ErrorOf(const std::function<void()>& f) {
 }
 
 TEST(HandModelTest, RefusesFingertipLinkWithoutMeshForDefaultPoint) {
-  const std::string message = ErrorOf(
-      [] { HandModel::FromUrdfString(TwoFingerUrdf(), "two.urdf", HandModelOptions{}); });
+  const std::string message =
+      ErrorOf([] { HandModel::FromUrdfString(TwoFingerUrdf(), "two.urdf", HandModelOptions{}); });
   EXPECT_THAT(message, HasSubstr("two.urdf: error: fingertip 'c': link 'c' has no visual mesh"));
   EXPECT_THAT(message, HasSubstr("give the point explicitly"));
 }
@@ -258,9 +266,11 @@ TEST(HandModelTest, RefusesMalformedXmlWithLine) {
 }
 
 TEST(HandModelTest, RefusesNonRobotRoot) {
-  const std::string message = ErrorOf(
-      [] { HandModel::FromUrdfString("<?xml version=\"1.0\"?>\n<world/>", "w.urdf", {}); });
-  EXPECT_THAT(message, HasSubstr("w.urdf:2: error: malformed URDF: the root element must be <robot>, got <world>"));
+  const std::string message =
+      ErrorOf([] { HandModel::FromUrdfString("<?xml version=\"1.0\"?>\n<world/>", "w.urdf", {}); });
+  EXPECT_THAT(
+      message,
+      HasSubstr("w.urdf:2: error: malformed URDF: the root element must be <robot>, got <world>"));
 }
 
 TEST(HandModelTest, RefusesUrdfdomSchemaErrors) {
@@ -277,8 +287,9 @@ TEST(HandModelTest, RefusesMimicOfMissingJoint) {
       TwoFingerUrdf("", "<mimic joint=\"ghost\" multiplier=\"1\" offset=\"0\"/>");
   const std::string message =
       ErrorOf([&] { HandModel::FromUrdfString(xml, "ghost.urdf", TwoFingerOptions()); });
-  EXPECT_THAT(message,
-              HasSubstr("ghost.urdf:18: error: joint 'b1' mimics joint 'ghost', which does not exist"));
+  EXPECT_THAT(
+      message,
+      HasSubstr("ghost.urdf:18: error: joint 'b1' mimics joint 'ghost', which does not exist"));
 }
 
 TEST(HandModelTest, RefusesMimicCycle) {

@@ -1,13 +1,12 @@
 // Helpers shared by the hand tests.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/hand/hand_model.h"
 #include "pliant/hand/s5fh.h"

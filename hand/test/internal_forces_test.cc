@@ -1,12 +1,12 @@
 #include "pliant/hand/internal_forces.h"
 
-#include <iostream>
-#include <random>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 
 #include <Eigen/LU>
 #include <Eigen/QR>
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
+#include <iostream>
+#include <random>
 
 #include "hand_test_util.h"
 #include "pliant/core/error.h"
@@ -26,7 +26,8 @@ TEST(InternalForcesTest, NullSpaceOfGraspMatrix) {
   const HandModel& model = RightHand();
   KinematicsData data(model);
   ComputeFingertipKinematics(model, GraspMotors(model), &data);
-  const std::vector<std::vector<int>> groups = {{kThumb}, {kThumb, kIndex}, {kThumb, kIndex, kMiddle}, {0, 1, 2, 3, 4}};
+  const std::vector<std::vector<int>> groups = {
+      {kThumb}, {kThumb, kIndex}, {kThumb, kIndex, kMiddle}, {0, 1, 2, 3, 4}};
   const int expected_null[] = {0, 1, 3, 9};  // 3k - rank G, rank G = 3, 5, 6, 6
   for (size_t g = 0; g < groups.size(); ++g) {
     const InternalForceSubspace s = ComputeInternalForceSubspace(model, data, groups[g]);
@@ -94,14 +95,17 @@ TEST(InternalForcesTest, PaperFingerGroupDimensions) {
     InternalForceOptions options;
     options.locked_fingers = g.locked;
     const InternalForceSubspace s = ComputeInternalForceSubspace(model, data, g.fingers, options);
-    std::cout << g.name << ": dim null(G) = " << s.dim_null_G << ", controllable (20 joints) = "
-              << s.dim_joint << ", controllable (9 motors, S_m) = " << s.dim_motor
-              << ", rigid range∩null joints = " << s.dim_rigid_joint
-              << ", motors = " << s.dim_rigid_motor << ", sigma(E) = "
-              << s.singular_values.head(std::min<Eigen::Index>(3, s.singular_values.size())).transpose()
-              << ", sigma(E_m) = "
-              << s.singular_values_m.head(std::min<Eigen::Index>(3, s.singular_values_m.size())).transpose()
-              << "\n";
+    std::cout
+        << g.name << ": dim null(G) = " << s.dim_null_G
+        << ", controllable (20 joints) = " << s.dim_joint
+        << ", controllable (9 motors, S_m) = " << s.dim_motor
+        << ", rigid range∩null joints = " << s.dim_rigid_joint << ", motors = " << s.dim_rigid_motor
+        << ", sigma(E) = "
+        << s.singular_values.head(std::min<Eigen::Index>(3, s.singular_values.size())).transpose()
+        << ", sigma(E_m) = "
+        << s.singular_values_m.head(std::min<Eigen::Index>(3, s.singular_values_m.size()))
+               .transpose()
+        << "\n";
     EXPECT_EQ(s.dim_null_G, g.null_G) << g.name;
     EXPECT_EQ(s.dim_joint, g.joint) << g.name;
     EXPECT_EQ(s.dim_motor, g.motor) << g.name;

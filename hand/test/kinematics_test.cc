@@ -1,12 +1,12 @@
 #include "pliant/hand/kinematics.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <cstdlib>
 #include <new>
 #include <random>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 
 #include "hand_test_util.h"
 #include "pliant/core/error.h"

@@ -1,10 +1,10 @@
 #include "pliant/hand/sim_svh_driver.h"
 
-#include <cmath>
-#include <random>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
 
 #include "hand_test_util.h"
 #include "pliant/core/error.h"
@@ -80,8 +80,8 @@ TEST(SimulatedSvhDriverTest, RejectsOutOfRangeTargetsLikeTheFirmware) {
   SimulatedSvhDriver driver;
   Eigen::VectorXd target = Eigen::VectorXd::Constant(9, 0.2);
   EXPECT_EQ(driver.CommandPositions(target), 0);
-  target(3) = 0.81;                // above the 0.8 rad range of Index_Finger_Proximal
-  target(5) = -0.01;               // below 0
+  target(3) = 0.81;   // above the 0.8 rad range of Index_Finger_Proximal
+  target(5) = -0.01;  // below 0
   target(6) = std::nan("");
   target(0) = 0.5;
   EXPECT_EQ(driver.CommandPositions(target), 3);
@@ -146,8 +146,9 @@ TEST(SimulatedSvhDriverTest, RefusesBadOptionsAndCalls) {
               ::testing::HasSubstr("noise_stddev = -0.1 rad must be >= 0"));
   o = {};
   o.initial_positions = Eigen::VectorXd::Constant(9, 2.0);
-  EXPECT_THAT(error_of([&] { SimulatedSvhDriver d(o); }),
-              ::testing::HasSubstr("channel 'Thumb_Flexion': initial position 2 outside [0, 0.97]"));
+  EXPECT_THAT(
+      error_of([&] { SimulatedSvhDriver d(o); }),
+      ::testing::HasSubstr("channel 'Thumb_Flexion': initial position 2 outside [0, 0.97]"));
   SimulatedSvhDriver d;
   EXPECT_THAT(error_of([&] { d.CommandPositions(Eigen::VectorXd::Zero(3)); }),
               ::testing::HasSubstr("3 targets, expected 9"));

@@ -19,10 +19,9 @@
 // |mean_f x_d,f − mean_f x_e,f| over the controlled fingers.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <vector>
 
 #include "pliant/hand/hand_model.h"
 #include "pliant/hand/kinematics.h"
@@ -33,9 +32,9 @@ enum class ClikMethod { kTranspose, kDampedLeastSquares };
 
 struct ClikOptions {
   ClikMethod method = ClikMethod::kTranspose;
-  double rate = 1000;    ///< Hz, integration (and control) rate, > 0
-  double gain = 2.0e4;   ///< K: rad²/(m²·s) (kTranspose) or 1/s (kDampedLeastSquares), > 0
-  double damping = 0.01; ///< λ, m/rad, > 0 for kDampedLeastSquares
+  double rate = 1000;        ///< Hz, integration (and control) rate, > 0
+  double gain = 2.0e4;       ///< K: rad²/(m²·s) (kTranspose) or 1/s (kDampedLeastSquares), > 0
+  double damping = 0.01;     ///< λ, m/rad, > 0 for kDampedLeastSquares
   std::vector<int> fingers;  ///< controlled fingertips (the fingers in contact), non-empty
   /// Per-motor limits; empty means the model's (URDF) values. Velocity in rad/s, > 0.
   Eigen::VectorXd lower, upper, velocity_limit;
@@ -49,7 +48,7 @@ struct ClikErrors {
 };
 
 struct ClikSolveResult {
-  Eigen::VectorXd m;     ///< final motor positions, rad
+  Eigen::VectorXd m;  ///< final motor positions, rad
   int iterations = 0;
   bool converged = false;  ///< max per-finger error below the tolerance
   ClikErrors errors;       ///< at m
@@ -63,8 +62,8 @@ class ClikController {
   /// One control step from measured motors m (n_m) towards targets x_d (3 x n_f; only the
   /// controlled columns are read, they must be finite). Writes the next motor command to
   /// m_next (n_m) and updates errors() at m. No allocation.
-  void Step(const Eigen::Ref<const Eigen::VectorXd>& m, const Eigen::Ref<const Eigen::Matrix3Xd>& x_d,
-            Eigen::Ref<Eigen::VectorXd> m_next);
+  void Step(const Eigen::Ref<const Eigen::VectorXd>& m,
+            const Eigen::Ref<const Eigen::Matrix3Xd>& x_d, Eigen::Ref<Eigen::VectorXd> m_next);
   /// The same with the kinematics (the feedback) at the measured motors and the integration
   /// from the previous command: m_next = clamp(m_command + dt m_dot(m_measured)). Use this with
   /// a driver whose motors lag their commands (HandDriver).
@@ -93,8 +92,8 @@ class ClikController {
   ClikOptions options_;
   KinematicsData data_;
   std::vector<bool> controlled_;
-  Eigen::VectorXd e_;       // 3 n_f stacked error, zero on uncontrolled rows
-  Eigen::MatrixXd J_;       // J_hm with uncontrolled rows zeroed
+  Eigen::VectorXd e_;  // 3 n_f stacked error, zero on uncontrolled rows
+  Eigen::MatrixXd J_;  // J_hm with uncontrolled rows zeroed
   Eigen::MatrixXd JJt_;
   Eigen::LDLT<Eigen::MatrixXd> ldlt_;
   Eigen::VectorXd y_;

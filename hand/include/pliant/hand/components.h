@@ -97,7 +97,8 @@ class FingertipTargets final : public core::Component {
  public:
   PLIANT_FIELD(std::vector<std::string>, fingers, {}, "",
                "Fingers in contact, by fingertip name (for the S5FH: thumb index middle ring "
-               "pinky)", .required = true);
+               "pinky)",
+               .required = true);
   PLIANT_FIELD(std::vector<Vec3>, positions, {}, "m",
                "Desired fingertip positions x_d in the hand root frame, one per finger",
                .required = true);
@@ -112,8 +113,8 @@ class CLIKController final : public core::Component, public core::Solver {
               .required = true);
   PLIANT_FIELD(ClikScheme, method, ClikScheme::transpose, "",
                "transpose: m_dot = K J_hm^T e (the paper); dls: damped least squares");
-  PLIANT_FIELD(double, rate, 1000.0, "Hz", "CLIK integration rate (steps per second)",
-               .min = 0.0, .min_open = true);
+  PLIANT_FIELD(double, rate, 1000.0, "Hz", "CLIK integration rate (steps per second)", .min = 0.0,
+               .min_open = true);
   PLIANT_FIELD(double, gain, 2.0e4, "rad^2/(m^2 s) (transpose) or 1/s (dls)", "CLIK gain K",
                .min = 0.0, .min_open = true);
   PLIANT_FIELD(double, damping, 0.01, "m/rad", "Damping lambda of the dls method", .min = 0.0,
@@ -126,9 +127,9 @@ class CLIKController final : public core::Component, public core::Solver {
                "Motor velocity limits, one per motor; empty: the URDF velocity limits");
   PLIANT_FIELD(double, driverTimeConstant, 0.0, "s",
                "First-order motor lag of a simulated SVH driver between the commands and the "
-               "hand; 0: ideal motors (the hand follows the commands)", .min = 0.0);
-  PLIANT_FIELD(double, driverDelay, 0.0, "s", "Command delay of the simulated driver",
+               "hand; 0: ideal motors (the hand follows the commands)",
                .min = 0.0);
+  PLIANT_FIELD(double, driverDelay, 0.0, "s", "Command delay of the simulated driver", .min = 0.0);
   PLIANT_FIELD(double, encoderNoise, 0.0, "rad",
                "Standard deviation of the simulated encoder noise (fed back to the CLIK)",
                .min = 0.0);
@@ -141,8 +142,8 @@ class CLIKController final : public core::Component, public core::Solver {
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(double, maxError, 0.0, "m", "Output: largest per-finger error",
                .kind = FieldKind::kOutput);
-  PLIANT_FIELD(std::vector<double>, motorCommands, {}, "rad",
-               "Output: the last motor command", .kind = FieldKind::kOutput);
+  PLIANT_FIELD(std::vector<double>, motorCommands, {}, "rad", "Output: the last motor command",
+               .kind = FieldKind::kOutput);
 
   void Init() override;
   void Reset() override;

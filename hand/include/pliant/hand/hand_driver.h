@@ -7,10 +7,9 @@
 // rejected and the channel keeps its previous target.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace pliant::hand {
 

@@ -15,13 +15,12 @@
 // loading; the mutable state lives in KinematicsData (kinematics.h).
 #pragma once
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
-#include <Eigen/Geometry>
 
 namespace pliant::hand {
 
@@ -35,9 +34,9 @@ struct Joint {
   int parent_link = -1;  ///< index into HandModel::links()
   int child_link = -1;
   Eigen::Isometry3d X_PJ = Eigen::Isometry3d::Identity();  ///< origin in the parent link frame
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();           ///< unit axis in the joint frame
-  double lower = 0;     ///< rad (m); -inf for continuous joints
-  double upper = 0;     ///< rad (m); +inf for continuous joints
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();         ///< unit axis in the joint frame
+  double lower = 0;                                        ///< rad (m); -inf for continuous joints
+  double upper = 0;                                        ///< rad (m); +inf for continuous joints
   double velocity = 0;  ///< URDF velocity limit, rad/s (m/s); +inf when absent
   /// Mimic coupling as written in the URDF (-1: the joint is a motor).
   int mimic_joint = -1;
@@ -129,8 +128,8 @@ class HandModel {
   const Eigen::MatrixXd& synergy_matrix() const { return synergy_; }
   /// q_0, n_q: the composed mimic offsets (zero for motors).
   const Eigen::VectorXd& synergy_offset() const { return synergy_offset_; }
-  Eigen::VectorXd motor_lower() const;  ///< n_m, rad
-  Eigen::VectorXd motor_upper() const;  ///< n_m, rad
+  Eigen::VectorXd motor_lower() const;           ///< n_m, rad
+  Eigen::VectorXd motor_upper() const;           ///< n_m, rad
   Eigen::VectorXd motor_velocity_limit() const;  ///< n_m, rad/s
 
   /// q = S_m m + q_0. Throws InputError when m has the wrong size.

@@ -28,10 +28,9 @@
 // dim(range(J_c [S_m]) ∩ null(G)) (forces reachable by joint motions that do not move the object).
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/hand/hand_model.h"
 #include "pliant/hand/kinematics.h"
@@ -48,14 +47,14 @@ struct InternalForceOptions {
 };
 
 struct InternalForceSubspace {
-  std::vector<int> fingers;  ///< fingertip indices in contact, in the order of the rows
-  Eigen::Vector3d p_WO;      ///< object reference point (contact centroid), m
-  Eigen::MatrixXd G;         ///< 6 x 3k grasp matrix
-  Eigen::MatrixXd N;         ///< 3k x dim_null_G, orthonormal basis of null(G)
-  Eigen::MatrixXd E;         ///< 3k x n_q, P_N J_c (locked joint columns zero)
-  Eigen::MatrixXd E_m;       ///< 3k x n_m, E S_m with the locked motor columns zeroed
-  Eigen::MatrixXd basis;     ///< 3k x dim_joint, orthonormal basis of range(E)
-  Eigen::MatrixXd basis_m;   ///< 3k x dim_motor, orthonormal basis of range(E_m)
+  std::vector<int> fingers;           ///< fingertip indices in contact, in the order of the rows
+  Eigen::Vector3d p_WO;               ///< object reference point (contact centroid), m
+  Eigen::MatrixXd G;                  ///< 6 x 3k grasp matrix
+  Eigen::MatrixXd N;                  ///< 3k x dim_null_G, orthonormal basis of null(G)
+  Eigen::MatrixXd E;                  ///< 3k x n_q, P_N J_c (locked joint columns zero)
+  Eigen::MatrixXd E_m;                ///< 3k x n_m, E S_m with the locked motor columns zeroed
+  Eigen::MatrixXd basis;              ///< 3k x dim_joint, orthonormal basis of range(E)
+  Eigen::MatrixXd basis_m;            ///< 3k x dim_motor, orthonormal basis of range(E_m)
   Eigen::VectorXd singular_values;    ///< of E, descending, N/rad-free (m/rad)
   Eigen::VectorXd singular_values_m;  ///< of E_m, descending
   int dim_null_G = 0;

@@ -14,10 +14,9 @@
 // so the Compute* functions do not allocate (checked by a test).
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "pliant/hand/hand_model.h"
 
@@ -33,14 +32,14 @@ struct RigidTransform {
 struct KinematicsData {
   explicit KinematicsData(const HandModel& model);
 
-  Eigen::VectorXd q;                         ///< n_q joint positions used by the last FK
-  std::vector<RigidTransform> X_WB;          ///< n_q body poses
-  Eigen::Matrix3Xd p_WT;                     ///< 3 x n_f fingertip positions, m
-  Eigen::MatrixXd J_h;                       ///< 3 n_f x n_q, m/rad
-  Eigen::MatrixXd J_hm;                      ///< 3 n_f x n_m, m/rad
-  std::vector<Eigen::Isometry3d> X_WL;       ///< n_l link poses (ComputeLinkPoses)
-  std::vector<RigidTransform> fixed_;        ///< model's fixed transforms in RigidTransform form
-  std::vector<RigidTransform> link_in_body_; ///< same for the link offsets
+  Eigen::VectorXd q;                          ///< n_q joint positions used by the last FK
+  std::vector<RigidTransform> X_WB;           ///< n_q body poses
+  Eigen::Matrix3Xd p_WT;                      ///< 3 x n_f fingertip positions, m
+  Eigen::MatrixXd J_h;                        ///< 3 n_f x n_q, m/rad
+  Eigen::MatrixXd J_hm;                       ///< 3 n_f x n_m, m/rad
+  std::vector<Eigen::Isometry3d> X_WL;        ///< n_l link poses (ComputeLinkPoses)
+  std::vector<RigidTransform> fixed_;         ///< model's fixed transforms in RigidTransform form
+  std::vector<RigidTransform> link_in_body_;  ///< same for the link offsets
 };
 
 /// data.q = S_m m + q_0. m: n_m motor positions, rad.

@@ -20,16 +20,18 @@ enum class Side { kRight, kLeft };
 inline constexpr int kNumChannels = 9;
 inline constexpr int kNumJoints = 20;
 inline constexpr std::array<std::string_view, kNumChannels> kChannelNames = {
-    "Thumb_Flexion",         "Thumb_Opposition", "Index_Finger_Distal",
-    "Index_Finger_Proximal", "Middle_Finger_Distal", "Middle_Finger_Proximal",
-    "Ring_Finger",           "Pinky",            "Finger_Spread"};
+    "Thumb_Flexion",        "Thumb_Opposition",
+    "Index_Finger_Distal",  "Index_Finger_Proximal",
+    "Middle_Finger_Distal", "Middle_Finger_Proximal",
+    "Ring_Finger",          "Pinky",
+    "Finger_Spread"};
 /// Driver range per channel (SVHFingerManager default home settings, range_rad), rad.
 inline constexpr std::array<double, kNumChannels> kChannelRange = {0.97, 0.99, 1.33, 0.8, 1.33,
                                                                    0.8,  0.98, 0.98, 0.58};
 
 /// Fingertip names in model order and the distal link of each (without the side prefix).
-inline constexpr std::array<std::string_view, 5> kFingerNames = {"thumb", "index", "middle",
-                                                                 "ring", "pinky"};
+inline constexpr std::array<std::string_view, 5> kFingerNames = {"thumb", "index", "middle", "ring",
+                                                                 "pinky"};
 inline constexpr std::array<std::string_view, 5> kDistalLinks = {"c", "t", "s", "r", "q"};
 
 /// "Right_Hand_" or "Left_Hand_".

@@ -14,13 +14,12 @@
 // measurements of the real hand.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <deque>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/hand/hand_driver.h"
 
@@ -32,9 +31,9 @@ struct SimulatedSvhDriverOptions {
   Eigen::VectorXd lower, upper;  ///< rad
   /// τ per channel (s, > 0); size 1 applies to every channel.
   Eigen::VectorXd time_constant = Eigen::VectorXd::Constant(1, 0.05);
-  double command_delay = 0;   ///< s, >= 0
-  double noise_stddev = 0;    ///< rad, >= 0
-  std::uint64_t seed = 0;     ///< noise generator seed
+  double command_delay = 0;  ///< s, >= 0
+  double noise_stddev = 0;   ///< rad, >= 0
+  std::uint64_t seed = 0;    ///< noise generator seed
   /// Start positions (rad); empty means lower (the open hand after homing).
   Eigen::VectorXd initial_positions;
 };
