@@ -69,7 +69,11 @@ TEST(RenderVisibility, CubeSeenFromBelowMarksTheBottomFace) {
   EXPECT_TRUE(vis.triangles[8] && vis.triangles[9]);     // -z
   EXPECT_FALSE(vis.triangles[10] || vis.triangles[11]);  // +z
   for (int v = 0; v < 8; ++v) {
-    if (v & 4) EXPECT_FALSE(vis.vertices[v]) << "top vertex " << v;
+    if (v & 4) {
+      EXPECT_FALSE(vis.vertices[v]) << "top vertex " << v;
+    } else {
+      EXPECT_TRUE(vis.vertices[v]) << "bottom vertex " << v;
+    }
   }
 }
 
