@@ -30,7 +30,7 @@ if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then
   cmake --preset fuzz >/dev/null
   cmake --build --preset fuzz --target scene_loader_fuzz
   mkdir -p build/fuzz/corpus
-  build/fuzz/tests/fuzz/scene_loader_fuzz -max_total_time=60 -max_len=4096 -timeout=10 \
+  build/fuzz/bin/scene_loader_fuzz -max_total_time=60 -max_len=4096 -timeout=10 \
     -rss_limit_mb=2048 build/fuzz/corpus tests/fuzz/corpus
 fi
 echo "== all tests passed"

@@ -120,6 +120,9 @@ void MultiRateAnimationLoop::Init() {
     }
     nodes.push_back(n);
     const double ratio = max_rate / hz[i];
+    PLIANT_CHECK_INPUT(ratio <= 1e9, rates.location(), Describe(), ": rate ", hz[i],
+                       " Hz of sub-loop '", paths[i], "' is more than 1e9 times slower than ",
+                       max_rate, " Hz");
     const double every = std::round(ratio);
     PLIANT_CHECK_INPUT(std::abs(ratio - every) <= 1e-9 * ratio, rates.location(), Describe(),
                        ": rate ", hz[i], " Hz of sub-loop '", paths[i],

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <string>
 
+#include "pliant/core/field_monitor.h"
 #include "pliant/core/scene.h"
 
 namespace {
@@ -27,6 +28,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const std::string xml(reinterpret_cast<const char*>(data), size);
   try {
     auto scene = pliant::core::Scene::LoadString(xml, "fuzz.xml", ScratchDir());
+    // Never let a fuzzed scene write files: monitors write to /dev/null.
+    scene->root()->ForEachComponent([](pliant::core::Component& c) {
+      if (auto* m = dynamic_cast<pliant::core::FieldMonitor*>(&c)) m->file.set("/dev/null");
+    });
     scene->Init();
     for (int i = 0; i < 3; ++i) scene->Step();
     scene->Reset();
