@@ -167,7 +167,8 @@ HandModel HandModel::FromUrdfString(const std::string& xml, const std::string& s
   std::map<std::string, int> link_index;
   for (const auto& [name, line] : link_elements) {
     link_index[name] = static_cast<int>(model.links_.size());
-    model.links_.push_back(Link{.name = name});
+    model.links_.emplace_back();
+    model.links_.back().name = name;
   }
   // Movable joints in document order.
   std::map<std::string, int> joint_index;
@@ -350,7 +351,8 @@ void HandModel::Finalize(const HandModelOptions& options) {
   if (specs.empty()) {
     for (int l = 0; l < nl; ++l) {
       if (children[l].empty() && link_body_[l] >= 0) {
-        specs.push_back(FingertipSpec{.name = links_[l].name, .link = links_[l].name});
+        specs.push_back(
+            FingertipSpec{.name = links_[l].name, .link = links_[l].name, .p_LT = std::nullopt});
       }
     }
   }

@@ -13,7 +13,8 @@ HandModelOptions ModelOptions(Side side) {
     options.motor_order.push_back(prefix + std::string(name));
   for (size_t f = 0; f < kFingerNames.size(); ++f) {
     options.fingertips.push_back(FingertipSpec{.name = std::string(kFingerNames[f]),
-                                               .link = prefix + std::string(kDistalLinks[f])});
+                                               .link = prefix + std::string(kDistalLinks[f]),
+                                               .p_LT = std::nullopt});
   }
   return options;
 }

@@ -37,7 +37,9 @@ TEST(InternalForcesTest, NullSpaceOfGraspMatrix) {
       EXPECT_TRUE((s.N.transpose() * s.N).isIdentity(1e-12));
     }
     // The controllable subspace lies in null(G): no net wrench on the object.
-    if (s.dim_motor > 0) EXPECT_LT((s.G * s.basis_m).cwiseAbs().maxCoeff(), 1e-12);
+    if (s.dim_motor > 0) {
+      EXPECT_LT((s.G * s.basis_m).cwiseAbs().maxCoeff(), 1e-12);
+    }
     EXPECT_LE(s.dim_motor, s.dim_joint);
     EXPECT_LE(s.dim_joint, s.dim_null_G);
     EXPECT_TRUE(s.E_m.isApprox(s.E * model.synergy_matrix(), 1e-12) || s.E_m.isZero());

@@ -127,7 +127,9 @@ TEST_P(KinematicsTest, SynergyJacobianMatchesMotorDifferences) {
 }
 
 INSTANTIATE_TEST_SUITE_P(BothHands, KinematicsTest, ::testing::Values(0, 1),
-                         [](const auto& info) { return info.param == 0 ? "Right" : "Left"; });
+                         [](const auto& param_info) {
+                           return param_info.param == 0 ? "Right" : "Left";
+                         });
 
 TEST(KinematicsConventionTest, FlexionMovesTipsTowardsPalmSide) {
   // README frame convention: flexing a finger moves its tip towards +y; +z towards the tips.
