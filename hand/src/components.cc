@@ -48,26 +48,27 @@ void SchunkHand::Init() {
   HandModelOptions options;
   if (naming() == HandNaming::s5fh) options = s5fh::ModelOptions(s5_side);
   options.tighten_motor_limits_to_coupled_joints = tightenMotorLimits();
-  std::unique_ptr<HandModel> model;
-  try {
-    model = std::make_unique<HandModel>(HandModel::FromUrdfFile(path, options));
-    if (!fingertipPoints().empty()) {
-      PLIANT_CHECK_INPUT(static_cast<int>(fingertipPoints().size()) == model->num_fingertips(),
-                         Where(fingertipPoints, *this), Describe(), ": fingertipPoints has ",
-                         fingertipPoints().size(), " points, expected ", model->num_fingertips(),
-                         " (one per fingertip)");
-      options.fingertips.clear();
-      for (int f = 0; f < model->num_fingertips(); ++f) {
-        options.fingertips.push_back({model->fingertips()[f].name,
-                                      model->links()[model->fingertips()[f].link].name,
-                                      fingertipPoints()[f]});
-      }
-      model = std::make_unique<HandModel>(HandModel::FromUrdfFile(path, options));
+  auto load = [&](const HandModelOptions& o) {
+    try {
+      return std::make_unique<HandModel>(HandModel::FromUrdfFile(path, o));
+    } catch (const InputError& e) {
+      throw InputError(Where(urdf, *this),
+                       Describe() + ": cannot load the hand model: " + std::string(e.what()));
     }
-  } catch (const InputError& e) {
-    if (e.location().file == Where(fingertipPoints, *this).file) throw;  // already ours
-    throw InputError(Where(urdf, *this),
-                     Describe() + ": cannot load the hand model: " + std::string(e.what()));
+  };
+  std::unique_ptr<HandModel> model = load(options);
+  if (!fingertipPoints().empty()) {
+    PLIANT_CHECK_INPUT(static_cast<int>(fingertipPoints().size()) == model->num_fingertips(),
+                       Where(fingertipPoints, *this), Describe(), ": fingertipPoints has ",
+                       fingertipPoints().size(), " points, expected ", model->num_fingertips(),
+                       " (one per fingertip)");
+    options.fingertips.clear();
+    for (int f = 0; f < model->num_fingertips(); ++f) {
+      options.fingertips.push_back({.name = model->fingertips()[f].name,
+                                    .link = model->links()[model->fingertips()[f].link].name,
+                                    .p_LT = fingertipPoints()[f]});
+    }
+    model = load(options);
   }
   const int nm = model->num_motors();
   if (motorPositions().empty()) {
@@ -86,7 +87,9 @@ void SchunkHand::Init() {
                        Describe(), ": motorPositions[", k, "] = ", v, " rad for '", motor.name,
                        "' is outside its limits [", motor.lower, ", ", motor.upper, "]");
   }
+  // Linked controllers hold references into the model: they rebuild when the generation moves.
   model_ = std::move(model);
+  ++model_generation_;
   data_ = std::make_unique<KinematicsData>(*model_);
   std::vector<std::string> names;
   for (const Fingertip& tip : model_->fingertips()) names.push_back(tip.name);
@@ -151,6 +154,7 @@ void FingertipTargets::Init() {
 
 void CLIKController::Init() {
   hand->EnsureInitialized();
+  model_generation_ = hand->model_generation();
   targets->Init();
   const HandModel& model = hand->model();
   const int nm = model.num_motors();
@@ -231,6 +235,16 @@ void CLIKController::Tick() {
 }
 
 void CLIKController::Solve(const core::StepContext& context) {
+  if (hand->model_generation() != model_generation_) {  // the hand was reloaded (Reinit)
+    try {
+      const std::int64_t ticks = ticks_;
+      Init();
+      ticks_ = ticks;
+    } catch (const InputError& e) {
+      SetInvalid(e.what());
+      return;
+    }
+  }
   const std::vector<Vec3>& x_d = targets->positions();
   if (x_d.size() != fingers_.size()) {
     SetInvalid(

@@ -41,6 +41,15 @@ class HandComponentsTest : public ::testing::Test {
   }
 };
 
+std::string InitError(std::unique_ptr<Scene> scene) {
+  try {
+    scene->Init();
+  } catch (const core::InputError& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
 TEST_F(HandComponentsTest, ClikSceneReachesThumbIndexMiddleTargets) {
   const Eigen::VectorXd m_goal = Eigen::VectorXd::Constant(9, 0.45);
   auto scene = Load(
@@ -89,6 +98,28 @@ TEST_F(HandComponentsTest, ClikThroughSimulatedDriver) {
   EXPECT_LT(scene->Find<CLIKController>("clik")->maxError(), 1e-4);
 }
 
+TEST_F(HandComponentsTest, FingertipPointsAndReinit) {
+  auto scene = Load(
+      "<SchunkHand name='svh' fingertipPoints='0.01 0 0  0.01 0 0  0.01 0 0  0.01 0 0  0.01 0 "
+      "0'/>\n"
+      "<FingertipTargets name='targets' fingers='index' positions='-0.02 0.0 0.19'/>\n"
+      "<CLIKController name='clik' hand='@svh' targets='@targets'/>\n");
+  scene->Init();
+  auto* hand = scene->Find<SchunkHand>("svh");
+  for (const Fingertip& tip : hand->model().fingertips()) {
+    EXPECT_EQ(tip.p_LT, Eigen::Vector3d(0.01, 0, 0));
+  }
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(scene->Step().ok);
+  // Changing a model field reloads the model; the controller rebuilds on its next step.
+  scene->SetField("svh.tightenMotorLimits", "true");
+  EXPECT_NEAR(hand->model().motors()[8].upper, 0.28833 / 0.5, 1e-12);
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(scene->Step().ok);
+  EXPECT_GT(scene->Find<CLIKController>("clik")->maxError(), 0.0);
+  EXPECT_THAT(InitError(Load("<SchunkHand name='svh' fingertipPoints='0 0 0'/>\n")),
+              HasSubstr("hand.xml:3: error: SchunkHand '/svh': fingertipPoints has 1 points, "
+                        "expected 5 (one per fingertip)"));
+}
+
 TEST_F(HandComponentsTest, EveryFieldHasHelp) {
   core::LoadPlugin("hand");
   for (const char* name : {"SchunkHand", "FingertipTargets", "CLIKController"}) {
@@ -104,15 +135,6 @@ TEST_F(HandComponentsTest, EveryFieldHasHelp) {
       EXPECT_FALSE(l->help().empty()) << name << "." << l->name();
     }
   }
-}
-
-std::string InitError(std::unique_ptr<Scene> scene) {
-  try {
-    scene->Init();
-  } catch (const core::InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
 }
 
 TEST_F(HandComponentsTest, BadInputIsReportedWithTheSceneLine) {

@@ -85,12 +85,15 @@ class SchunkHand final : public core::Component, public core::StateContainer {
   /// Sets the motor positions (n_m values, rad) and recomputes every output.
   void SetMotorPositions(const Eigen::Ref<const Eigen::VectorXd>& m);
   Eigen::VectorXd motor_positions() const;
+  /// Incremented whenever the model is (re)loaded; references into the old one are stale.
+  std::uint64_t model_generation() const { return model_generation_; }
 
  private:
   void Refresh();  // recompute the outputs from motorPositions
   std::unique_ptr<HandModel> model_;
   std::unique_ptr<KinematicsData> data_;
   std::uint64_t refreshed_version_ = 0;
+  std::uint64_t model_generation_ = 0;
 };
 
 class FingertipTargets final : public core::Component {
@@ -158,6 +161,7 @@ class CLIKController final : public core::Component, public core::Solver {
   Eigen::Matrix3Xd x_d_;
   Eigen::VectorXd command_, measured_, next_;
   std::int64_t ticks_ = 0;
+  std::uint64_t model_generation_ = 0;
 };
 
 }  // namespace pliant::hand
