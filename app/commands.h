@@ -23,6 +23,11 @@ struct RunOptions {
   std::string dump_state;
   long long dump_every = 0;  // 0: the last step only
   bool quiet = false;
+  std::string snapshot;          // PNG of the last step
+  long long snapshot_every = 0;  // with snapshot_dir: a PNG every K steps
+  std::string snapshot_dir;
+  std::string camera;            // camera component path
+  std::string size;              // "WxH"
 };
 int Run(const RunOptions& options);
 

@@ -30,6 +30,14 @@ int main(int argc, char** argv) {
                       "With --dump-state: a frame every K steps (and the last); 0: last only")
       ->check(CLI::NonNegativeNumber);
   run_cmd->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
+  run_cmd->add_option("--snapshot", run.snapshot, "Render the last step to this PNG (render plugin)");
+  run_cmd->add_option("--snapshot-every", run.snapshot_every,
+                      "With --snapshot-dir: render every K steps")
+      ->check(CLI::PositiveNumber);
+  run_cmd->add_option("--snapshot-dir", run.snapshot_dir,
+                      "Folder for --snapshot-every images (step_000100.png, ...)");
+  run_cmd->add_option("--camera", run.camera, "Camera component to render from (path)");
+  run_cmd->add_option("--size", run.size, "Image size WxH in pixels (default: the camera's)");
 
   CompareOptions compare;
   auto* cmp_cmd = app.add_subcommand("compare-state", "Compare two state dumps");

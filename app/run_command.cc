@@ -3,12 +3,15 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <thread>
 
 #include "commands.h"
+#include "pliant/core/plugin.h"
 #include "pliant/core/scene.h"
+#include "pliant/core/snapshot.h"
 #include "pliant/core/state_io.h"
 
 namespace pliant::app {
@@ -62,9 +65,43 @@ void ReportInvalid(const std::vector<core::Component*>& invalid) {
   }
 }
 
+// Parses --size and loads the rendering plugin when a snapshot is asked for.
+std::unique_ptr<core::SnapshotWriter> MakeSnapshotWriter(const RunOptions& o,
+                                                         core::SnapshotOptions* options) {
+  const bool wanted = !o.snapshot.empty() || !o.snapshot_dir.empty();
+  PLIANT_CHECK_INPUT(o.snapshot_dir.empty() == (o.snapshot_every == 0), SourceLocation{"--snapshot-every"},
+                     "--snapshot-every and --snapshot-dir go together");
+  if (!wanted) {
+    PLIANT_CHECK_INPUT(o.camera.empty() && o.size.empty(), SourceLocation{"--camera"},
+                       "--camera and --size need --snapshot or --snapshot-dir");
+    return nullptr;
+  }
+  options->camera = o.camera;
+  if (!o.size.empty()) {
+    const std::size_t x = o.size.find('x');
+    int w = 0, h = 0;
+    const bool ok = x != std::string::npos &&
+                    core::ParseInt(o.size.substr(0, x), &w).empty() &&
+                    core::ParseInt(o.size.substr(x + 1), &h).empty() && w > 0 && h > 0 &&
+                    w <= 16384 && h <= 16384;
+    PLIANT_CHECK_INPUT(ok, SourceLocation{"--size"}, "'", o.size,
+                       "' is not WxH with 1 <= W, H <= 16384 (e.g. 640x480)");
+    options->width = w;
+    options->height = h;
+  }
+  core::LoadPlugin("render", {"--snapshot"});
+  auto writer = core::CreateSnapshotWriter();
+  PLIANT_CHECK_INPUT(writer != nullptr, SourceLocation{"--snapshot"},
+                     "the render plugin did not register a snapshot writer");
+  if (!o.snapshot_dir.empty()) std::filesystem::create_directories(o.snapshot_dir);
+  return writer;
+}
+
 }  // namespace
 
 int Run(const RunOptions& o) {
+  core::SnapshotOptions snapshot_options;
+  auto snapshots = MakeSnapshotWriter(o, &snapshot_options);
   auto scene = core::Scene::LoadFile(o.scene);
   ApplySets(*scene, o);
   scene->timers().set_enabled(o.timers);
@@ -92,6 +129,12 @@ int Run(const RunOptions& o) {
                                                 std::chrono::duration<double>(scene->time())));
     }
     progress.Update(done + 1, scene->time());
+    if (snapshots && o.snapshot_every > 0 && (done + 1) % o.snapshot_every == 0) {
+      char name[64];
+      std::snprintf(name, sizeof(name), "step_%06lld.png", done + 1);
+      snapshots->Write(*scene, (std::filesystem::path(o.snapshot_dir) / name).string(),
+                       snapshot_options);
+    }
     if (!o.dump_state.empty() && o.dump_every > 0 && (done + 1) % o.dump_every == 0) {
       dump.frames.push_back(core::CaptureState(*scene));
     }
@@ -113,6 +156,7 @@ int Run(const RunOptions& o) {
     }
     core::WriteStateDump(dump, o.dump_state);
   }
+  if (snapshots && !o.snapshot.empty()) snapshots->Write(*scene, o.snapshot, snapshot_options);
   if (!o.quiet) {
     std::printf("%s: %lld steps, t = %.6g s, wall %.3f s, %.1f steps/s\n", o.scene.c_str(), done,
                 scene->time(), wall, wall > 0 ? done / wall : 0.0);

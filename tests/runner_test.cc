@@ -114,6 +114,15 @@ TEST_F(RunnerTest, BadFlagsExitWithTwo) {
   EXPECT_NE(nofield.output.find("has no field 'stifness'"), std::string::npos) << nofield.output;
   EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --set nonsense").code, 2);
   EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --steps 2 --dump-state " + Path("x.txt")).code, 2);
+  const Result camera = Pliant("run " + Path("osc.xml") + " --camera cam");
+  EXPECT_EQ(camera.code, 2);
+  EXPECT_NE(camera.output.find("--camera: error: --camera and --size need --snapshot"),
+            std::string::npos) << camera.output;
+  const Result size = Pliant("run " + Path("osc.xml") + " --snapshot a.png --size 640by480");
+  EXPECT_EQ(size.code, 2);
+  EXPECT_NE(size.output.find("--size: error: '640by480' is not WxH"), std::string::npos)
+      << size.output;
+  EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --snapshot-every 5").code, 2);
 }
 
 TEST_F(RunnerTest, SimulationFailureExitsWithThreeAndNamesTheComponent) {
