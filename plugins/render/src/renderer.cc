@@ -33,6 +33,7 @@ out vec3 v_position_C;
 out vec3 v_normal_C;
 out vec3 v_color;
 out float v_scalar;
+invariant gl_Position;  // the same depth whichever program draws a surface
 void main() {
   vec4 p_C = u_camera_from_object * vec4(a_position, 1.0);
   v_position_C = p_C.xyz;
@@ -78,15 +79,37 @@ void main() {
 }
 )";
 
+// Depth and IDs go to one RG32F target: r = eye-space z, g = triangle index + 1 of the target
+// surface (0 for everything else), exact in float32 below 2^24. The target surface is drawn
+// through a pass-through geometry shader that forwards gl_PrimitiveIDIn: softpipe (Mesa 22)
+// draws nothing when a fragment shader reads gl_PrimitiveID without one, and mixing float and
+// integer colour targets fails there too.
 constexpr const char* kGeometryFragmentShader = R"(#version 330 core
 in vec3 v_position_C;
-uniform int u_write_id;
-layout(location = 0) out float o_depth;
-layout(location = 1) out uint o_id;
+layout(location = 0) out vec2 o_depth_id;
+void main() { o_depth_id = vec2(v_position_C.z, 0.0); }
+)";
+
+constexpr const char* kIdGeometryShader = R"(#version 330 core
+layout(triangles) in;
+layout(triangle_strip, max_vertices = 3) out;
+in vec3 v_position_C[];
+out vec3 g_position_C;
 void main() {
-  o_depth = v_position_C.z;
-  o_id = u_write_id != 0 ? uint(gl_PrimitiveID + 1) : 0u;
+  for (int i = 0; i < 3; ++i) {
+    g_position_C = v_position_C[i];
+    gl_Position = gl_in[i].gl_Position;
+    gl_PrimitiveID = gl_PrimitiveIDIn;
+    EmitVertex();
+  }
+  EndPrimitive();
 }
+)";
+
+constexpr const char* kIdFragmentShader = R"(#version 330 core
+in vec3 g_position_C;
+layout(location = 0) out vec2 o_depth_id;
+void main() { o_depth_id = vec2(g_position_C.z, float(gl_PrimitiveID + 1)); }
 )";
 
 core::SourceLocation NoLocation() { return {}; }
@@ -113,15 +136,18 @@ GLuint CompileShader(GLenum type, const char* source) {
   return shader;
 }
 
-GLuint LinkProgram(const char* vertex, const char* fragment) {
+GLuint LinkProgram(const char* vertex, const char* fragment, const char* geometry = nullptr) {
   const GLuint vs = CompileShader(GL_VERTEX_SHADER, vertex);
   const GLuint fs = CompileShader(GL_FRAGMENT_SHADER, fragment);
+  const GLuint gs = geometry ? CompileShader(GL_GEOMETRY_SHADER, geometry) : 0;
   const GLuint program = glCreateProgram();
   glAttachShader(program, vs);
   glAttachShader(program, fs);
+  if (gs) glAttachShader(program, gs);
   glLinkProgram(program);
   glDeleteShader(vs);
   glDeleteShader(fs);
+  if (gs) glDeleteShader(gs);
   GLint ok = 0;
   glGetProgramiv(program, GL_LINK_STATUS, &ok);
   if (!ok) {
@@ -198,14 +224,14 @@ struct Renderer::Impl {
   RendererOptions options;
   int samples = 1;
 
-  GLuint color_program = 0, geometry_program = 0;
+  GLuint color_program = 0, geometry_program = 0, id_program = 0;
   GLuint vao = 0, position_vbo = 0, normal_vbo = 0, color_vbo = 0, scalar_vbo = 0, ebo = 0;
   std::array<GLuint, 3> colormap_textures{};
 
   int fb_width = 0, fb_height = 0;
-  GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;        // multisampled colour pass
-  GLuint color_fbo = 0, color_rb = 0, color_depth = 0;  // single-sample / resolve target
-  GLuint geo_fbo = 0, geo_depth_rb = 0, geo_id_rb = 0, geo_zbuffer = 0;  // depth + IDs
+  GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;          // multisampled colour pass
+  GLuint color_fbo = 0, color_rb = 0, color_depth = 0;    // single-sample / resolve target
+  GLuint geo_fbo = 0, geo_depth_rb = 0, geo_zbuffer = 0;  // depth + IDs
 
   void MakeCurrent() {
     if (!OSMesaMakeCurrent(context, default_buffer.data(), GL_UNSIGNED_BYTE, 1, 1)) {
@@ -216,6 +242,7 @@ struct Renderer::Impl {
   void CreateResources() {
     color_program = LinkProgram(kVertexShader, kColorFragmentShader);
     geometry_program = LinkProgram(kVertexShader, kGeometryFragmentShader);
+    id_program = LinkProgram(kVertexShader, kIdFragmentShader, kIdGeometryShader);
     glGenVertexArrays(1, &vao);
     glBindVertexArray(vao);
     GLuint buffers[5];
@@ -271,11 +298,10 @@ struct Renderer::Impl {
   void DeleteFramebuffers() {
     const GLuint fbos[3] = {ms_fbo, color_fbo, geo_fbo};
     glDeleteFramebuffers(3, fbos);
-    const GLuint rbs[7] = {ms_color,     ms_depth,  color_rb,   color_depth,
-                           geo_depth_rb, geo_id_rb, geo_zbuffer};
-    glDeleteRenderbuffers(7, rbs);
+    const GLuint rbs[6] = {ms_color, ms_depth, color_rb, color_depth, geo_depth_rb, geo_zbuffer};
+    glDeleteRenderbuffers(6, rbs);
     ms_fbo = ms_color = ms_depth = color_fbo = color_rb = color_depth = 0;
-    geo_fbo = geo_depth_rb = geo_id_rb = geo_zbuffer = 0;
+    geo_fbo = geo_depth_rb = geo_zbuffer = 0;
   }
 
   void EnsureFramebuffers(int width, int height) {
@@ -301,10 +327,8 @@ struct Renderer::Impl {
     CheckFramebuffer("colour");
     glGenFramebuffers(1, &geo_fbo);
     glBindFramebuffer(GL_FRAMEBUFFER, geo_fbo);
-    geo_depth_rb = MakeRenderbuffer(GL_R32F, 1, width, height);
+    geo_depth_rb = MakeRenderbuffer(GL_RG32F, 1, width, height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, geo_depth_rb);
-    geo_id_rb = MakeRenderbuffer(GL_R32UI, 1, width, height);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT1, GL_RENDERBUFFER, geo_id_rb);
     geo_zbuffer = MakeRenderbuffer(GL_DEPTH_COMPONENT32F, 1, width, height);
     glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, geo_zbuffer);
     CheckFramebuffer("depth/ID");
@@ -359,8 +383,9 @@ struct Renderer::Impl {
     glUniform1f(glGetUniformLocation(program, "u_point_size"), 1.0f);
   }
 
-  // Draws every drawable. `surface_hook(index)` runs before surface `index` is drawn (it sets
-  // per-surface uniforms); `lit(bool)` switches lighting for the colour program.
+  // Draws every drawable with `program`. `surface_hook(index)` runs before surface `index` is
+  // drawn: it sets per-surface uniforms and returns the program to draw that surface with
+  // (uniforms of both already set). `lit(bool)` switches lighting for the colour program.
   template <typename SurfaceHook, typename LitHook>
   void DrawScene(const Scene& scene, const Camera& camera, GLuint program,
                  SurfaceHook&& surface_hook, LitHook&& lit) {
@@ -391,8 +416,11 @@ struct Renderer::Impl {
            false);
     }
     for (std::size_t s = 0; s < scene.surfaces.size(); ++s) {
-      surface_hook(s);
-      Draw(internal::SurfaceMesh(scene.surfaces[s]), X_CW, program, scene.surfaces[s].color, false);
+      const GLuint surface_program = surface_hook(s);
+      if (surface_program != program) glUseProgram(surface_program);
+      Draw(internal::SurfaceMesh(scene.surfaces[s]), X_CW, surface_program, scene.surfaces[s].color,
+           false);
+      if (surface_program != program) glUseProgram(program);
     }
     surface_hook(scene.surfaces.size());  // "no surface": reset per-surface state
     lit(false);
@@ -412,37 +440,38 @@ struct Renderer::Impl {
     const int w = camera.width(), h = camera.height();
     EnsureFramebuffers(w, h);
     glBindFramebuffer(GL_FRAMEBUFFER, geo_fbo);
-    const GLenum buffers[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glDrawBuffers(2, buffers);
+    const GLenum buffer = GL_COLOR_ATTACHMENT0;
+    glDrawBuffers(1, &buffer);
     glViewport(0, 0, w, h);
     const GLfloat zero_f[4] = {0, 0, 0, 0};
-    const GLuint zero_u[4] = {0, 0, 0, 0};
     glClearBufferfv(GL_COLOR, 0, zero_f);
-    glClearBufferuiv(GL_COLOR, 1, zero_u);
     glClearDepth(1.0);
     glClear(GL_DEPTH_BUFFER_BIT);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glDisable(GL_CULL_FACE);
     glDisable(GL_MULTISAMPLE);
+    SetCommonUniforms(id_program, camera);
     SetCommonUniforms(geometry_program, camera);
-    const GLint write_id = glGetUniformLocation(geometry_program, "u_write_id");
-    glUniform1i(write_id, 0);
     DrawScene(
         scene, camera, geometry_program,
-        [&](std::size_t s) { glUniform1i(write_id, s == id_surface ? 1 : 0); }, [](bool) {});
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+        [&](std::size_t s) { return s == id_surface ? id_program : geometry_program; },
+        [](bool) {});
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    std::vector<float> depth_id(std::size_t(w) * h * 2);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, w, h, GL_RG, GL_FLOAT, depth_id.data());
+    CheckGl("depth/ID render");
     if (depth) {
       *depth = DepthImage(w, h);
-      glReadBuffer(GL_COLOR_ATTACHMENT0);
-      glReadPixels(0, 0, w, h, GL_RED, GL_FLOAT, depth->metres.data());
+      for (std::size_t p = 0; p < depth->metres.size(); ++p) depth->metres[p] = depth_id[2 * p];
     }
     if (ids) {
-      ids->assign(std::size_t(w) * h, 0u);
-      glReadBuffer(GL_COLOR_ATTACHMENT1);
-      glReadPixels(0, 0, w, h, GL_RED_INTEGER, GL_UNSIGNED_INT, ids->data());
+      ids->resize(std::size_t(w) * h);
+      for (std::size_t p = 0; p < ids->size(); ++p) {
+        (*ids)[p] = static_cast<std::uint32_t>(depth_id[2 * p + 1]);
+      }
     }
-    CheckGl("depth/ID render");
   }
 };
 
@@ -529,6 +558,7 @@ Image8 Renderer::RenderColor(const Scene& scene, const Camera& camera) {
           glUniform2f(range, float(lo), float(hi));
           glBindTexture(GL_TEXTURE_2D, d.colormap_textures[int(coloring.map)]);
         }
+        return program;
       },
       [&](bool on) { glUniform1i(lit, on ? 1 : 0); });
   if (d.samples > 1) {
@@ -571,6 +601,10 @@ Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
   PLIANT_CHECK_INPUT(options.depth_tolerance >= 0.0 && options.neighbourhood_px >= 0, NoLocation(),
                      "RenderVisibility: depth_tolerance = ", options.depth_tolerance,
                      " and neighbourhood_px = ", options.neighbourhood_px, " must be >= 0");
+  PLIANT_CHECK_INPUT(scene.surfaces[surface_index].triangle_count() < (1 << 24), NoLocation(),
+                     "RenderVisibility: surface ", surface_index, " has ",
+                     scene.surfaces[surface_index].triangle_count(),
+                     " triangles; at most 2^24 - 1 are supported");
   Visibility result;
   std::vector<std::uint32_t> ids;
   impl_->RenderGeometry(scene, camera, surface_index, &result.depth, &ids);
