@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "pliant/render/depth_cloud.h"
 #include "pliant/render/image_io.h"
 #include "pliant/render/renderer.h"
 
@@ -172,6 +173,49 @@ TEST(RenderDepthIo, PfmRoundTripAndLayout) {
               std::string::npos)
         << e.what();
   }
+}
+
+}  // namespace
+}  // namespace pliant::render
+
+namespace pliant::render {
+namespace {
+
+TEST(RenderDepthCloud, PointsLieOnTheRenderedSurfaces) {
+  // A sphere of radius 0.1 in front of a wall: every back-projected point is on one of them.
+  Scene scene;
+  scene.spheres.push_back({Eigen::Vector3d(0.0, 0.0, 0.2), 0.1, Color::Ones()});
+  SupportPlane wall;
+  wall.point_W = Eigen::Vector3d(-0.3, 0.0, 0.0);
+  wall.normal_W = Eigen::Vector3d::UnitX();
+  wall.half_size = 3.0;
+  wall.cell_size = 1.0;
+  scene.planes.push_back(wall);
+  const Camera camera =
+      Camera::LookAt(Intrinsics::FromVerticalFov(120, 90, 0.9), Eigen::Vector3d(0.8, 0.1, 0.3),
+                     Eigen::Vector3d(0.0, 0.0, 0.2));
+  Renderer renderer;
+  const DepthImage depth = renderer.RenderDepth(scene, camera);
+  const Vertices points = DepthToPoints(depth, camera);
+  ASSERT_EQ(points.rows(), 120 * 90);  // the wall fills the background
+  int on_sphere = 0;
+  for (Eigen::Index p = 0; p < points.rows(); ++p) {
+    const Eigen::Vector3d x = points.row(p).transpose();
+    const double to_wall = std::abs(x.x() + 0.3);
+    const double to_sphere = std::abs((x - Eigen::Vector3d(0, 0, 0.2)).norm() - 0.1);
+    // The icosphere's flat facets lie up to ~0.4 mm inside the true sphere.
+    EXPECT_LT(std::min(to_wall, to_sphere), 5e-4) << "point " << p << ": " << x.transpose();
+    on_sphere += to_sphere < to_wall;
+  }
+  // The sphere covers about pi r^2 pixels, r = f tan(asin(R / distance)) (centred on the axis).
+  const double distance = (Eigen::Vector3d(0.8, 0.1, 0.3) - Eigen::Vector3d(0, 0, 0.2)).norm();
+  const double r_px = camera.intrinsics().fy * std::tan(std::asin(0.1 / distance));
+  EXPECT_NEAR(on_sphere, M_PI * r_px * r_px, 0.1 * M_PI * r_px * r_px);
+  // Camera frame, every other pixel: z is the depth image's value.
+  const Vertices in_camera = DepthToPoints(depth, camera, false, 2);
+  EXPECT_EQ(in_camera.rows(), 60 * 45);
+  EXPECT_FLOAT_EQ(float(in_camera(0, 2)), depth.at(0, 0));
+  EXPECT_THROW(DepthToPoints(DepthImage(3, 3), camera), core::InputError);
 }
 
 }  // namespace
