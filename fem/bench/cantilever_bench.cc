@@ -51,6 +51,7 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
 }
 BENCHMARK_CAPTURE(BM_SofaCantilever, large, FemMethod::kLarge)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SofaCantilever, polar, FemMethod::kPolar)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SofaCantilever, svd, FemMethod::kSvd)->Unit(benchmark::kMillisecond);
 
 // Kernels of one cantilever step.
 void BM_CantileverKernel(benchmark::State& bench, int which) {

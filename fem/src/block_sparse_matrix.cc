@@ -3,7 +3,6 @@
 #include <algorithm>
 
 #include "pliant/core/error.h"
-#include "simd_dispatch_internal.h"
 
 namespace pliant::fem {
 
@@ -73,8 +72,7 @@ Eigen::VectorXd BlockSparseMatrix::Diagonal() const {
   return d;
 }
 
-// The product bounds CG's speed: compiled also for AVX2/FMA, chosen at load time by the CPU.
-PLIANT_FEM_HOT void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
+void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   PLIANT_ASSERT(x.size() == rows() && y.size() == rows() && x.data() != y.data());
   const double* xv = x.data();
   double* yv = y.data();

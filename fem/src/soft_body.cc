@@ -94,10 +94,17 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
 }
 
 void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  double energy = data_.energy;
   if (gravity_enabled_) {
-    for (int i = 0; i < num_nodes(); ++i) f.segment<3>(3 * i) += mass_[3 * i] * gravity_;
+    for (int i = 0; i < num_nodes(); ++i) {
+      f.segment<3>(3 * i) += mass_[3 * i] * gravity_;
+      energy -= mass_[3 * i] * gravity_.dot(x.segment<3>(3 * i));
+    }
   }
-  for (const PointForce& p : point_forces_) f.segment<3>(3 * p.node) += p.force;
+  for (const PointForce& p : point_forces_) {
+    f.segment<3>(3 * p.node) += p.force;
+    energy -= p.force.dot(x.segment<3>(3 * p.node));
+  }
   contact_nodes_.clear();
   contact_force_.setZero();
   if (plane_) {
@@ -109,9 +116,11 @@ void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
         f.segment<3>(3 * i) += fi;
         contact_force_ += fi;
         contact_nodes_.push_back(i);
+        energy += 0.5 * plane_->stiffness * depth * depth;
       }
     }
   }
+  potential_energy_ = energy;
   num_contacts_ = static_cast<int>(contact_nodes_.size());
   ProjectFixed(f);
 }

@@ -90,8 +90,10 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
   }
   body_.ComputeForce(state.x, f_);
   double norm_f = f_.norm();
+  double energy = body_.potential_energy();
   load = std::max(load, norm_f);
   if (!(load > 0)) load = 1;
+  const bool use_energy = body_.fem().method() != FemMethod::kLarge;
   for (int it = 0; it < options_.max_iterations; ++it) {
     report.iterations = it + 1;
     if (!std::isfinite(norm_f)) {
@@ -102,17 +104,31 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
         std::clamp(norm_f / load, options_.linear_tolerance_min, 1e-2);
     if (!SolveLinear(eta, report)) {
       report.status = NewtonStatus::kLinearSolverFailed;
-      body_.ComputeForce(state.x, f_);
       break;
     }
     double alpha = 1;
+    const double slope = f_.dot(dx_);  // -dPi/dalpha at alpha = 0
+    const double energy0 = energy;
     for (int ls = 0;; ++ls) {
       x_trial_ = state.x + alpha * dx_;
       body_.ComputeForce(x_trial_, f_trial_);
       const double norm_trial = f_trial_.norm();
-      if (!options_.line_search || norm_trial <= (1 - 1e-4 * alpha) * norm_f ||
-          ls >= options_.max_line_search) {
-        norm_f = norm_trial;
+      bool accept = !options_.line_search || !(slope > 0);
+      if (!accept && use_energy) {
+        accept = body_.potential_energy() <= energy0 - 1e-4 * alpha * slope;
+      } else if (!accept) {
+        accept = norm_trial <= (1 - 1e-4 * alpha) * norm_f;
+      }
+      if (!accept && ls >= options_.max_line_search) {
+        // No sufficient decrease: the full Newton step is the better bet (as without search).
+        alpha = 1;
+        x_trial_ = state.x + dx_;
+        body_.ComputeForce(x_trial_, f_trial_);
+        accept = true;
+      }
+      if (accept) {
+        norm_f = f_trial_.norm();
+        energy = body_.potential_energy();
         break;
       }
       alpha *= 0.5;

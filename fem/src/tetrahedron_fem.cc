@@ -8,7 +8,6 @@
 #include <Eigen/SVD>
 
 #include "pliant/core/error.h"
-#include "simd_dispatch_internal.h"
 
 namespace pliant::fem {
 namespace {
@@ -183,6 +182,7 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
   const double* xp = x.data();
   double* fp = f.data();
   int num_inverted = 0;
+  double energy = 0;
   const int ne = num_elements();
   for (int e = 0; e < ne; ++e) {
     const TetElement& el = elements_[e];
@@ -218,8 +218,10 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
     Mat3 eps = 0.5 * (rtf + rtf.transpose());
     if (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd) data.stretch[e] = eps;
     eps.diagonal().array() -= 1.0;
+    const double tr = eps.trace();
+    energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * tr * tr);
     Mat3 sigma = (2 * el.mu) * eps;
-    sigma.diagonal().array() += el.lambda * eps.trace();
+    sigma.diagonal().array() += el.lambda * tr;
     Mat3 h;
     h.noalias() = (r * sigma) * el.dm_inv.transpose();
     h *= -el.volume;
@@ -230,14 +232,15 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
     if constexpr (kStiffness) AddCorotationalBlocks(el, r, scale, slots[e], *matrix);
   }
   data.num_inverted = num_inverted;
+  data.energy = energy;
 }
 
-PLIANT_FEM_HOT void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
+void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
                                              Eigen::VectorXd& f) const {
   ForceLoop<false>(x, data, f, 0.0, nullptr, nullptr);
 }
 
-PLIANT_FEM_HOT void TetrahedronFem::AddForceAndStiffness(
+void TetrahedronFem::AddForceAndStiffness(
     const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
     std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
@@ -279,7 +282,7 @@ void TetrahedronFem::AddCorotationalBlocks(const TetElement& el, const Mat3& r, 
   }
 }
 
-PLIANT_FEM_HOT void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
+void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
                                   std::span<const std::array<int, 16>> slots,
                                   BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());

@@ -180,3 +180,48 @@ TEST(Elasticity, BlockRestingUnderGravity) {
 
 }  // namespace
 }  // namespace pliant::fem
+
+namespace pliant::fem {
+namespace {
+
+TEST(Elasticity, LargeRotationBendingInOneLoadStep) {
+  // Tip load with P L^2 / (E I) = 2 (tip rotation ~ 50 degrees) applied at once: the energy
+  // line search must still converge, to the same equilibrium as 8 increments (conservative
+  // load, hyperelastic model: path independent).
+  const TetMesh mesh = MakeRegularGridTetMesh({21, 3, 3}, {0, 0, 0}, {10, 1, 1});
+  const double young = 1e5, inertia = 1.0 / 12, load = 2 * young * inertia / 100;
+  auto solve = [&](int increments, NewtonReport* last) {
+    SoftBody body(mesh, Material(FemMethod::kPolar, young, 0.3), LumpedMassFromDensity(mesh, 1));
+    std::vector<int> root;
+    for (size_t i = 0; i < mesh.points.size(); ++i)
+      if (mesh.points[i].x() < 1e-9) root.push_back(static_cast<int>(i));
+    body.SetFixedNodes(root);
+    SoftBodyState state = body.RestState();
+    StaticNewtonOptions options;
+    options.force_tolerance = 1e-10;
+    options.displacement_tolerance = 1e-10;
+    StaticNewtonSolver solver(body, options);
+    for (int s = 1; s <= increments; ++s) {
+      body.SetPointForces(testing::TractionLoads(
+          mesh, [](const Vec3& q) { return q.x() > 10 - 1e-9; },
+          Vec3(0, 0, -load * s / increments)));
+      *last = solver.Solve(state);
+      EXPECT_EQ(last->status, NewtonStatus::kConverged) << "increment " << s;
+    }
+    return state.x;
+  };
+  NewtonReport one, eight;
+  const Eigen::VectorXd x1 = solve(1, &one), x8 = solve(8, &eight);
+  // Large rotation indeed: the tip end moved by more than a third of the length.
+  double tip_drop = 0;
+  for (size_t i = 0; i < mesh.points.size(); ++i)
+    tip_drop = std::max(tip_drop, mesh.points[i].z() - x8[3 * i + 2]);
+  EXPECT_GT(tip_drop, 3.3);
+  EXPECT_LT((x1 - x8).lpNorm<Eigen::Infinity>(), 1e-7);
+  EXPECT_LE(one.iterations, 30);
+  std::printf("one step: %d iterations, %d line-search cuts\n", one.iterations,
+              one.line_search_cuts);
+}
+
+}  // namespace
+}  // namespace pliant::fem

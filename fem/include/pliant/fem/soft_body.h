@@ -62,6 +62,10 @@ class SoftBody {
   /// ComputeForce and AssembleStiffness(k_factor, kCorotational, a) in one element pass.
   void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
                                 BlockSparseMatrix& a);
+  /// Total potential energy (J) at the x of the last ComputeForce: elastic + contact
+  /// (k d^2 / 2) - loads . x (gravity and point forces, dead loads). Its gradient is -f.
+  /// Meaningless for method `large` (not conservative).
+  double potential_energy() const { return potential_energy_; }
   /// Total contact force of the last ComputeForce (N).
   const Vec3& contact_force() const { return contact_force_; }
   int num_contacts() const { return num_contacts_; }
@@ -88,6 +92,7 @@ class SoftBody {
   std::optional<PenaltyPlane> plane_;
   std::vector<int> contact_nodes_;
   Vec3 contact_force_ = Vec3::Zero();
+  double potential_energy_ = 0;
   int num_contacts_ = 0;
   BlockSparseMatrix pattern_;
   std::vector<std::array<int, 16>> slots_;

@@ -1,8 +1,10 @@
 // Quasi-static equilibrium f(x) = 0 (elastic + gravity + point loads + contact, fixed nodes
 // held) by Newton-Raphson [Wriggers, Nonlinear FEM, ch. 5]:
 //   K(x_k) dx = f(x_k),  x_{k+1} = x_k + alpha dx,  K = -df/dx (exact tangent by default),
-// with a backtracking line search on |f| (alpha = 1, 1/2, ... while |f(x + alpha dx)| >
-// (1 - 1e-4 alpha) |f(x)|). Converged when |f| <= force_tolerance * F_ref, F_ref = max(|f_ext|,
+// with a backtracking line search (alpha = 1, 1/2, ...): for conservative methods (small,
+// polar, svd) on the total potential energy Pi (Armijo: Pi(x + alpha dx) <= Pi(x) -
+// 1e-4 alpha f.dx), which accepts the good steps of a rotating beam that transiently raise
+// |f|; for `large` (no energy) on |f|, taking the full step when no cut reduces |f|. Converged when |f| <= force_tolerance * F_ref, F_ref = max(|f_ext|,
 // |f(x_0)|) (the load, or the initial residual when displacements drive the problem), and
 // |dx|_inf <= displacement_tolerance * L (L = rest bounding-box diagonal). If the exact
 // tangent is not positive definite, the iteration falls back to the corotational one.

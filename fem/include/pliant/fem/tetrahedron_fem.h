@@ -74,6 +74,7 @@ struct TetFemData {
   std::vector<Mat3> stretch;   ///< #T S = R^T F (polar/svd), for the exact tangent
   std::vector<unsigned char> inverted;  ///< #T, 1 where det F <= 0 at the last force evaluation
   int num_inverted = 0;        ///< elements with det F <= 0 at the last force evaluation
+  double energy = 0;           ///< sum V (mu eps:eps + lambda/2 tr(eps)^2) at the last AddForce (J)
 };
 
 class TetrahedronFem {
