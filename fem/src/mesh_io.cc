@@ -119,6 +119,13 @@ double ParseDouble(std::string_view token, const core::SourceLocation& where,
   return value;
 }
 
+void CheckCountFits(long count, size_t min_bytes, const Cursor& cursor,
+                    const core::SourceLocation& where, std::string_view what) {
+  PLIANT_CHECK_INPUT(count >= 0 && static_cast<size_t>(count) <= cursor.remaining() / min_bytes,
+                     where, what, " = ", count, " is more than the rest of the file can hold (",
+                     cursor.remaining(), " bytes)");
+}
+
 void FinishTetMesh(const std::string& file, const MeshLoadOptions& options,
                    const std::vector<ElementOrigin>& tet_origins, const char* element_word,
                    TetMesh* mesh, MeshLoadReport* report) {

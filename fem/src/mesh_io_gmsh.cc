@@ -236,6 +236,7 @@ long CheckedCount(long n, const SourceLocation& where, std::string_view what) {
 void ReadNodes22(GmshReader& r, Parsed& p) {
   const long n = r.Count(&GmshReader::TextInt, "the node count of $Nodes", "node count");
   const std::string declared = StrCat("the ", n, " nodes declared by $Nodes");
+  internal::CheckCountFits(n, r.binary() ? 28 : 8, r.cursor(), r.Last(), "node count");
   if (r.binary()) r.cursor().Bytes(1, "the end of the node count line");  // its '\n'
   p.mesh.points.reserve(n);
   for (long i = 0; i < n; ++i) {
@@ -313,6 +314,7 @@ void ReadNodes41(GmshReader& r, Parsed& p) {
       r.Count(&GmshReader::Size, "the entity block count of $Nodes", "entity block count");
   const SourceLocation header = r.Last();
   const long n = r.Count(&GmshReader::Size, "the node count of $Nodes", "node count");
+  internal::CheckCountFits(n, r.binary() ? 32 : 8, r.cursor(), header, "node count");
   r.Size("the minimum node tag");
   r.Size("the maximum node tag");
   p.mesh.points.reserve(n);

@@ -24,6 +24,7 @@ class Cursor {
   Cursor(std::string_view data, std::string file) : data_(data), file_(std::move(file)) {}
 
   bool AtEnd() const { return pos_ >= data_.size(); }
+  size_t remaining() const { return data_.size() - pos_; }
   int line() const { return line_; }
   size_t pos() const { return pos_; }
   const std::string& file() const { return file_; }
@@ -63,6 +64,11 @@ std::vector<std::string_view> Tokens(std::string_view line);
 long ParseInt(std::string_view token, const core::SourceLocation& where, std::string_view what);
 double ParseDouble(std::string_view token, const core::SourceLocation& where,
                    std::string_view what);
+
+/// Refuses a declared count that the rest of the file cannot hold (`min_bytes` per item), so
+/// that a corrupt count is an InputError rather than a huge allocation.
+void CheckCountFits(long count, size_t min_bytes, const Cursor& cursor,
+                    const core::SourceLocation& where, std::string_view what);
 
 /// Where each tetrahedron / triangle came from, for error messages naming the element.
 struct ElementOrigin {

@@ -143,6 +143,7 @@ TetMesh ParseVtkMesh(std::string_view contents, const std::string& source_name,
                              type == "short" || type == "vtktypeint64" || type == "unsigned_int" ||
                              type == "unsigned_long",
                          r.Last(), "unknown POINTS data type '", type, "'");
+      internal::CheckCountFits(n, 6, c, r.Last(), "the point count");
       mesh.points.resize(n);
       for (long i = 0; i < n; ++i) {
         for (int k = 0; k < 3; ++k) {
@@ -176,6 +177,7 @@ TetMesh ParseVtkMesh(std::string_view contents, const std::string& source_name,
         const long noff = r.Count("the offset count");
         const long nconn = r.Count("the connectivity size");
         PLIANT_CHECK_INPUT(noff >= 1, at, "CELLS offset count ", noff, " must be >= 1");
+        internal::CheckCountFits(noff, 2, c, at, "the offset count");
         std::string_view w = r.Word("OFFSETS");
         PLIANT_CHECK_INPUT(w == "OFFSETS", r.Last(), "expected OFFSETS, got '", w, "'");
         r.Word("the offsets data type");
@@ -198,6 +200,7 @@ TetMesh ParseVtkMesh(std::string_view contents, const std::string& source_name,
       } else {
         const long n = r.Count("the cell count");
         const long size = r.Count("the cell list size");
+        internal::CheckCountFits(n, 4, c, at, "the cell count");
         cells.resize(n);
         long used = 0;
         for (long i = 0; i < n; ++i) {
@@ -220,6 +223,7 @@ TetMesh ParseVtkMesh(std::string_view contents, const std::string& source_name,
       PLIANT_CHECK_INPUT(!have_types, at, "second CELL_TYPES section");
       types_line = kw_line;
       const long n = r.Count("the cell type count");
+      internal::CheckCountFits(n, 2, c, at, "the cell type count");
       types.resize(n);
       for (long i = 0; i < n; ++i) types[i] = r.Int(StrCat("the type of cell ", i));
       have_types = true;

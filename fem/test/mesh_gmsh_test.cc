@@ -382,5 +382,44 @@ TEST_F(MeshGmshErrors, BigEndianBinary) {
   EXPECT_EQ(Error(bytes), "bad.msh:3: error: big-endian binary MSH files are not supported");
 }
 
+// Whatever the damage, a file is either read or refused with an InputError: never a crash, a
+// huge allocation or another exception. Every prefix of the small files, prefixes of the binary
+// ones, and deterministic byte corruptions.
+void ExpectLoadsOrInputError(const std::string& bytes, const std::string& what) {
+  try {
+    ParseGmshMesh(bytes, "damaged.msh");
+  } catch (const core::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("damaged.msh", 0), 0u) << what << ": " << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << what << ": not an InputError: " << e.what();
+  }
+}
+
+TEST(MeshGmshRobustness, TruncatedAndCorruptedFiles) {
+  for (const char* name : {"two_tets_22.msh", "two_tets_41.msh"}) {
+    const std::string text = ReadText(DataDir() / name);
+    for (size_t n = 0; n < text.size(); ++n) {
+      ExpectLoadsOrInputError(text.substr(0, n),
+                              std::string(name) + " cut at " + std::to_string(n));
+    }
+  }
+  unsigned state = 12345;  // a fixed LCG: the same corruptions on every run
+  const auto next = [&] { return state = state * 1103515245u + 12345u; };
+  for (const char* name : {"gmsh_cylinder_22_binary.msh", "gmsh_cylinder_41_binary.msh",
+                           "gmsh_cylinder_41_ascii.msh"}) {
+    const std::string bytes = ReadText(DataDir() / name);
+    for (size_t n = 0; n < bytes.size(); n += 97) {
+      ExpectLoadsOrInputError(bytes.substr(0, n),
+                              std::string(name) + " cut at " + std::to_string(n));
+    }
+    for (int k = 0; k < 300; ++k) {
+      std::string damaged = bytes;
+      const size_t at = next() % damaged.size();
+      damaged[at] = static_cast<char>(next() >> 8);
+      ExpectLoadsOrInputError(damaged, std::string(name) + " byte " + std::to_string(at));
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pliant::fem

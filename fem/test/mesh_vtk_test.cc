@@ -166,5 +166,28 @@ TEST_F(MeshVtkErrors, Vtk51Offsets) {
             "bad.vtk:11: error: expected OFFSETS, got 'OFFSET'");
 }
 
+TEST(MeshVtkRobustness, TruncatedAndCorruptedFiles) {
+  unsigned state = 777;
+  const auto next = [&] { return state = state * 1103515245u + 12345u; };
+  for (const char* name : {"two_tets_42.vtk", "two_tets_51.vtk"}) {
+    const std::string text = ReadText(DataDir() / name);
+    for (size_t n = 0; n <= text.size(); ++n) {
+      for (int variant = 0; variant < 4; ++variant) {
+        std::string damaged = text.substr(0, n);
+        if (variant > 0 && !damaged.empty()) {
+          damaged[next() % damaged.size()] = "9-x\n$ 1e999"[next() % 11];
+        }
+        try {
+          ParseVtkMesh(damaged, "damaged.vtk");
+        } catch (const core::InputError& e) {
+          EXPECT_EQ(std::string(e.what()).rfind("damaged.vtk", 0), 0u) << e.what();
+        } catch (const std::exception& e) {
+          ADD_FAILURE() << name << " cut at " << n << ": not an InputError: " << e.what();
+        }
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pliant::fem
