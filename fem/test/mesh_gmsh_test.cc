@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 
 #include "mesh_test_util.h"
 #include "pliant/fem/mesh_io.h"
@@ -147,6 +148,22 @@ TEST(MeshGmsh, RoundTripThroughWriter) {
     const auto file = dir / (format == GmshFormat::kMsh22Ascii ? "c22.msh" : "c41.msh");
     WriteGmshMesh(original, file, format);
     testing::ExpectSameMesh(LoadGmshMesh(file), original);  // %.17g: exact
+  }
+}
+
+// Interoperability: Gmsh itself reads what WriteGmshMesh writes (4.1 and 2.2) and re-saves it;
+// loading Gmsh's file gives the same mesh back.
+TEST(MeshGmsh, GmshReadsTheWriterOutput) {
+  if (std::system("command -v gmsh > /dev/null 2>&1") != 0) GTEST_SKIP() << "gmsh missing";
+  const TetMesh original = LoadGmshMesh(DataDir() / "gmsh_cylinder_41_binary.msh");
+  const auto dir = testing::ScratchDir("gmsh_interop");
+  for (GmshFormat format : {GmshFormat::kMsh22Ascii, GmshFormat::kMsh41Ascii}) {
+    WriteGmshMesh(original, dir / "ours.msh", format);
+    const std::string command = "gmsh '" + (dir / "ours.msh").string() + "' -0 -o '" +
+                                (dir / "theirs.msh").string() +
+                                "' -format msh41 -bin > /dev/null 2>&1";
+    ASSERT_EQ(std::system(command.c_str()), 0);
+    testing::ExpectSameMesh(LoadGmshMesh(dir / "theirs.msh"), original);
   }
 }
 
