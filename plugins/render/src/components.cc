@@ -163,7 +163,8 @@ void VisualSurface::AddTo(Scene& scene) const {
     values *= scalarScale();
     const ScalarRange r =
         range().size() == 2 ? ScalarRange::Fixed(range()[0], range()[1]) : ScalarRange::Auto();
-    surface.SetScalarField(std::move(values), ToColorMap(colorMap()), r, showLegend());
+    surface.SetScalarField(std::move(values), ToColorMap(colorMap()), r, showLegend(),
+                           legendTitle());
   }
   scene.surfaces.push_back(std::move(surface));
 }

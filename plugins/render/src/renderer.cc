@@ -580,7 +580,7 @@ Image8 Renderer::RenderColor(const Scene& scene, const Camera& camera) {
   for (const TriangleSurface& surface : scene.surfaces) {
     if (surface.coloring() && surface.coloring()->show_legend) {
       const auto [lo, hi] = surface.coloring()->ResolvedRange();
-      DrawLegend(image, surface.coloring()->map, lo, hi);
+      DrawLegend(image, surface.coloring()->map, lo, hi, {}, surface.coloring()->title);
       break;
     }
   }

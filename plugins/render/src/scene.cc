@@ -63,7 +63,7 @@ void TriangleSurface::SetVertices(const Vertices& vertices) {
 }
 
 void TriangleSurface::SetScalarField(Eigen::VectorXd values, ColorMap map, ScalarRange range,
-                                     bool show_legend) {
+                                     bool show_legend, std::string title) {
   PLIANT_CHECK_INPUT(values.size() == vertices_.rows(), core::SourceLocation{},
                      "TriangleSurface::SetScalarField: expected one value per vertex (",
                      vertices_.rows(), "), got ", values.size());
@@ -73,7 +73,7 @@ void TriangleSurface::SetScalarField(Eigen::VectorXd values, ColorMap map, Scala
                                          range.min < range.max),
                      core::SourceLocation{}, "TriangleSurface::SetScalarField: fixed range [",
                      range.min, ", ", range.max, "] must have min < max");
-  coloring_ = ScalarColoring{std::move(values), map, range, show_legend};
+  coloring_ = ScalarColoring{std::move(values), map, range, show_legend, std::move(title)};
 }
 
 Arrow Arrow::ForForce(const Eigen::Vector3d& point_W, const Eigen::Vector3d& force_W,

@@ -69,7 +69,8 @@ inline void Bend(TriangleSurface& surface, const Vertices& rest, double tip, dou
     magnitude[i] = 1000.0 * std::hypot(ux, uz);
   }
   surface.SetVertices(moved);
-  surface.SetScalarField(magnitude, ColorMap::kViridis, ScalarRange::Fixed(0.0, 30.0));
+  surface.SetScalarField(magnitude, ColorMap::kViridis, ScalarRange::Fixed(0.0, 30.0), true,
+                         "|u| (mm)");
 }
 
 /// A beam (200 x 60 x 40 mm) on a table, bent by a finger (the link mesh) pushing its tip,

@@ -192,6 +192,28 @@ TEST(RenderLegend, PaintsTheMapTopToBottom) {
   EXPECT_GT(ink, 20);
 }
 
+TEST(RenderLegend, TitleIsDrawnAboveTheBar) {
+  Image8 plain(200, 100, 3, 255), titled = plain, other = plain;
+  DrawLegend(plain, ColorMap::kViridis, 0.0, 1.0);
+  DrawLegend(titled, ColorMap::kViridis, 0.0, 1.0, {}, "|u| (mm)");
+  DrawLegend(other, ColorMap::kViridis, 0.0, 1.0, {}, "stress (kPa)");
+  const int bar_top = (100 - 60) / 2;
+  auto ink_above = [&](const Image8& image) {
+    int n = 0;
+    for (int j = 0; j < bar_top - 1; ++j) {
+      for (int i = 0; i < 200; ++i) n += image.at(i, j)[0] == 0;
+    }
+    return n;
+  };
+  EXPECT_EQ(ink_above(plain), 0);
+  EXPECT_GT(ink_above(titled), 30);
+  EXPECT_GT(ink_above(other), ink_above(titled));  // longer text, more ink
+  // Below the title the pictures are the same.
+  for (int j = bar_top - 1; j < 100; ++j) {
+    for (int i = 0; i < 200; ++i) ASSERT_EQ(plain.at(i, j)[0], titled.at(i, j)[0]);
+  }
+}
+
 TEST(RenderMeshLoader, LoadsObjAndReportsMissingFiles) {
   const TriangleMesh mesh = LoadTriangleMesh(testing::DataDir() + "/link.obj", 1000.0);
   EXPECT_GE(mesh.vertices_B.rows(), 18);

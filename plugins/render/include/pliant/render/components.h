@@ -109,6 +109,7 @@ class VisualSurface final : public core::Component, public VisualModel {
   PLIANT_FIELD(std::vector<double>, range, {}, "",
                "min max of the colour map (after scalarScale); empty: automatic");
   PLIANT_FIELD(bool, showLegend, true, "", "Paint the colour legend");
+  PLIANT_FIELD(std::string, legendTitle, "", "", "Text above the legend, e.g. '|u| (mm)'");
 
   void Init() override;
   void BwdInit() override;

@@ -1,7 +1,10 @@
-// Colour legend: a vertical colour bar with the range's min, middle and max values, painted
-// over a rendered image (CPU, deterministic). Labels use a built-in 5x7 pixel font for digits,
-// '.', '-', '+', 'e' and space (printf "%.3g").
+// Colour legend: a vertical colour bar with the range's min, middle and max values (printf
+// "%.3g") and an optional title above it, painted over a rendered image (CPU, deterministic).
+// Text uses a built-in 5x7 pixel font: letters, digits, space and ( ) | / % : = , _ ^ . - +;
+// other characters are left blank.
 #pragma once
+
+#include <string>
 
 #include "pliant/render/colormap.h"
 #include "pliant/render/image.h"
@@ -17,6 +20,6 @@ struct LegendOptions {
 /// Paints the legend of `map` over [min, max] at the right side of `image` (3 or 4 channels).
 /// Labels are black or white, whichever contrasts with the pixel under the top label.
 void DrawLegend(Image8& image, ColorMap map, double min, double max,
-                const LegendOptions& options = {});
+                const LegendOptions& options = {}, const std::string& title = "");
 
 }  // namespace pliant::render

@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "pliant/core/error.h"
@@ -36,6 +37,7 @@ struct ScalarColoring {
   ColorMap map = ColorMap::kViridis;
   ScalarRange range;  ///< automatic by default
   bool show_legend = true;
+  std::string title;  ///< legend title, e.g. "|u| (mm)"; empty: none
 
   /// The range actually used: `range` if fixed, else [min, max] of `values`; a constant field
   /// gives [v - 0.5, v + 0.5] (so it maps to the middle of the map).
@@ -54,7 +56,7 @@ class TriangleSurface {
   void SetVertices(const Vertices& vertices);
   /// Colours by `values` (#V; throws core::InputError on a size mismatch or a NaN).
   void SetScalarField(Eigen::VectorXd values, ColorMap map = ColorMap::kViridis,
-                      ScalarRange range = {}, bool show_legend = true);
+                      ScalarRange range = {}, bool show_legend = true, std::string title = "");
   void ClearScalarField() { coloring_.reset(); }
 
   const Vertices& vertices() const { return vertices_; }
