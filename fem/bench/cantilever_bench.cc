@@ -20,6 +20,7 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
     double force = 0, assembly = 0, solve = 0;
     long iterations = 0;
     bench.ResumeTiming();
+    const double cpu0 = bench::ProcessCpuSeconds();
     for (int step = 0; step < 1000; ++step) {
       const StepReport r = solver.Step(state);
       force += r.force_seconds;
@@ -27,6 +28,7 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
       solve += r.solve_seconds;
       iterations += r.linear_iterations;
     }
+    const double cpu = bench::ProcessCpuSeconds() - cpu0;
     bench.PauseTiming();
     const Eigen::VectorXd u = state.x - scene.body->fem().rest_positions();
     double max_u = 0, mean_u = 0;
@@ -37,15 +39,16 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
     }
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
     bench.counters["steps_per_s"] = 1000 / (force + assembly + solve);
+    bench.counters["steps_per_s_cpu"] = 1000 / cpu;
     bench.counters["force_ms_per_step"] = force;  // seconds per 1000 steps = ms per step
     bench.counters["assembly_ms_per_step"] = assembly;
     bench.counters["solve_ms_per_step"] = solve;
     bench.counters["cg_iter"] = iterations / 1000.0;
     bench.counters["peak_rss_MB"] = bench::PeakRssMb();
-    std::printf("%s: tip (%.8f %.8f %.8f) [SOFA 4.59849967 34.5572031 -22.6027094], max|u| %.7f "
-                "[28.1370718], mean|u| %.7f [12.5093502]\n",
-                std::string(FemMethodName(method)).c_str(), tip.x(), tip.y(), tip.z(), max_u,
-                mean_u);
+    std::printf(
+        "%s: tip (%.8f %.8f %.8f) [SOFA 4.59849967 34.5572031 -22.6027094], max|u| %.7f "
+        "[28.1370718], mean|u| %.7f [12.5093502]\n",
+        std::string(FemMethodName(method)).c_str(), tip.x(), tip.y(), tip.z(), max_u, mean_u);
     bench.ResumeTiming();
   }
 }
@@ -66,15 +69,23 @@ void BM_CantileverKernel(benchmark::State& bench, int which) {
   ConjugateGradient cg;
   for (auto _ : bench) {
     switch (which) {
-      case 0: body.ComputeForce(x, f); break;
-      case 1: body.AssembleStiffness(0.0011, TangentKind::kCorotational, a); break;
-      case 2: a.Multiply(x, y); break;
+      case 0:
+        body.ComputeForce(x, f);
+        break;
+      case 1:
+        body.AssembleStiffness(0.0011, TangentKind::kCorotational, a);
+        break;
+      case 2:
+        a.Multiply(x, y);
+        break;
       case 3: {
         y.setZero();
         cg.Solve(a, false, f, y, CgOptions{25, 1e-30, 1e-30});
         break;
       }
-      case 4: body.FinishSystem(1.001, a); break;
+      case 4:
+        body.FinishSystem(1.001, a);
+        break;
     }
   }
   bench.counters["blocks"] = a.num_blocks();

@@ -25,6 +25,7 @@ void BM_SofaCylinder(benchmark::State& bench, LinearSolverKind kind) {
     double force = 0, assembly = 0, solve = 0;
     long iterations = 0;
     bench.ResumeTiming();
+    const double cpu0 = bench::ProcessCpuSeconds();
     for (int step = 0; step < 200; ++step) {
       const StepReport r = solver.Step(state);
       force += r.force_seconds;
@@ -32,9 +33,11 @@ void BM_SofaCylinder(benchmark::State& bench, LinearSolverKind kind) {
       solve += r.solve_seconds;
       iterations += r.linear_iterations;
     }
+    const double cpu = bench::ProcessCpuSeconds() - cpu0;
     bench.PauseTiming();
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
     const double total = force + assembly + solve;
+    bench.counters["ms_per_step_cpu"] = 1e3 * cpu / 200;
     bench.counters["ms_per_step"] = 1e3 * total / 200;
     bench.counters["steps_per_s"] = 200 / total;
     bench.counters["force_ms"] = 1e3 * force / 200;
@@ -43,17 +46,19 @@ void BM_SofaCylinder(benchmark::State& bench, LinearSolverKind kind) {
     bench.counters["cg_iter_per_step"] = iterations / 200.0;
     bench.counters["refactorizations"] = solver.num_refactorizations();
     bench.counters["peak_rss_MB"] = bench::PeakRssMb();
-    std::printf("cylinder %s: node (0,5,40) ends at (%.8f %.8f %.8f) [SOFA 0.00214829 "
-                "-17.0596473 38.3285298]\n",
-                kind == LinearSolverKind::kCholmod ? "cholmod" : "factor-pcg", tip.x(), tip.y(),
-                tip.z());
+    std::printf(
+        "cylinder %s: node (0,5,40) ends at (%.8f %.8f %.8f) [SOFA 0.00214829 "
+        "-17.0596473 38.3285298]\n",
+        kind == LinearSolverKind::kCholmod ? "cholmod" : "factor-pcg", tip.x(), tip.y(), tip.z());
     bench.ResumeTiming();
   }
 }
 BENCHMARK_CAPTURE(BM_SofaCylinder, cholmod_every_step, LinearSolverKind::kCholmod)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(BM_SofaCylinder, factor_pcg, LinearSolverKind::kFactorPcg)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 // Quasi-static: the cylinder clamped at z = 0, a lateral + axial point load at the free end
 // ramped over 10 increments (each a Newton solve from the previous equilibrium).
@@ -72,6 +77,7 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
     double seconds = 0;
     bool all_converged = true;
     bench.ResumeTiming();
+    const double cpu0 = bench::ProcessCpuSeconds();
     for (int inc = 1; inc <= 10; ++inc) {
       scene.body->SetPointForces({{scene.tracked_node, Vec3(0, -3.0 * inc, -1.0 * inc)}});
       const NewtonReport r = solver.Solve(state);
@@ -81,9 +87,11 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
       seconds += r.seconds;
       all_converged &= r.status == NewtonStatus::kConverged;
     }
+    const double cpu = bench::ProcessCpuSeconds() - cpu0;
     bench.PauseTiming();
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
     bench.counters["ms_per_newton_iter"] = 1e3 * seconds / iterations;
+    bench.counters["ms_per_newton_iter_cpu"] = 1e3 * cpu / iterations;
     bench.counters["newton_iters"] = iterations;
     bench.counters["refactorizations"] = refactorizations;
     bench.counters["cg_iters"] = linear;
@@ -96,9 +104,11 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
   }
 }
 BENCHMARK_CAPTURE(BM_CylinderNewton, cholmod, LinearSolverKind::kCholmod)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK_CAPTURE(BM_CylinderNewton, factor_pcg, LinearSolverKind::kFactorPcg)
-    ->Unit(benchmark::kMillisecond)->Iterations(1);
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace pliant::fem
@@ -114,8 +124,7 @@ struct CylinderKernels {
   BlockSparseMatrix k = scene.body->MakeMatrix();
   Eigen::VectorXd x, f, y;
   CylinderKernels() {
-    x = scene.body->fem().rest_positions() +
-        0.05 * Eigen::VectorXd::Random(scene.body->num_dofs());
+    x = scene.body->fem().rest_positions() + 0.05 * Eigen::VectorXd::Random(scene.body->num_dofs());
     f.resize(x.size());
     y.resize(x.size());
     scene.body->ComputeForce(x, f);
@@ -130,12 +139,24 @@ void BM_Kernel(benchmark::State& bench, int which) {
   cholmod.Factorize(c.k);
   for (auto _ : bench) {
     switch (which) {
-      case 0: c.scene.body->ComputeForce(c.x, c.f); break;
-      case 1: c.scene.body->AssembleStiffness(1.0, TangentKind::kCorotational, c.k); break;
-      case 2: c.scene.body->AssembleStiffness(1.0, TangentKind::kExact, c.k); break;
-      case 3: c.k.Multiply(c.x, c.y); break;
-      case 4: cholmod.Solve(c.f, c.y); break;
-      case 5: cholmod.Factorize(c.k); break;
+      case 0:
+        c.scene.body->ComputeForce(c.x, c.f);
+        break;
+      case 1:
+        c.scene.body->AssembleStiffness(1.0, TangentKind::kCorotational, c.k);
+        break;
+      case 2:
+        c.scene.body->AssembleStiffness(1.0, TangentKind::kExact, c.k);
+        break;
+      case 3:
+        c.k.Multiply(c.x, c.y);
+        break;
+      case 4:
+        cholmod.Solve(c.f, c.y);
+        break;
+      case 5:
+        cholmod.Factorize(c.k);
+        break;
     }
   }
   bench.counters["nnz_L"] = cholmod.factor_nonzeros();

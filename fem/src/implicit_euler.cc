@@ -14,12 +14,12 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
 
 ImplicitEulerSolver::ImplicitEulerSolver(SoftBody& body, const ImplicitEulerOptions& options)
     : body_(body), options_(options), factor_pcg_(options.factor_pcg) {
-  PLIANT_CHECK_INPUT(options.dt > 0, core::SourceLocation{}, "EulerImplicitSolver: dt = ",
-                     options.dt, " must be positive");
+  PLIANT_CHECK_INPUT(options.dt > 0, core::SourceLocation{},
+                     "EulerImplicitSolver: dt = ", options.dt, " must be positive");
   PLIANT_CHECK_INPUT(options.rayleigh_mass >= 0 && options.rayleigh_stiffness >= 0,
-                     core::SourceLocation{}, "EulerImplicitSolver: rayleighMass = ",
-                     options.rayleigh_mass, " and rayleighStiffness = ",
-                     options.rayleigh_stiffness, " must be >= 0");
+                     core::SourceLocation{},
+                     "EulerImplicitSolver: rayleighMass = ", options.rayleigh_mass,
+                     " and rayleighStiffness = ", options.rayleigh_stiffness, " must be >= 0");
   a_ = body.MakeMatrix();
   const int n = body.num_dofs();
   f_.resize(n);
@@ -30,9 +30,12 @@ ImplicitEulerSolver::ImplicitEulerSolver(SoftBody& body, const ImplicitEulerOpti
 
 int ImplicitEulerSolver::num_refactorizations() const {
   switch (options_.linear_solver) {
-    case LinearSolverKind::kCholmod: return cholmod_.num_factorizations();
-    case LinearSolverKind::kFactorPcg: return factor_pcg_.num_refactorizations();
-    default: return 0;
+    case LinearSolverKind::kCholmod:
+      return cholmod_.num_factorizations();
+    case LinearSolverKind::kFactorPcg:
+      return factor_pcg_.num_refactorizations();
+    default:
+      return 0;
   }
 }
 

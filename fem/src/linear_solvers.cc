@@ -68,9 +68,8 @@ CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditio
   return result;
 }
 
-CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi,
-                                  const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                                  const CgOptions& options) {
+CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
+                                  Eigen::VectorXd& x, const CgOptions& options) {
   Operator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) { a.Multiply(in, out); };
   Operator pre;
   if (jacobi) {

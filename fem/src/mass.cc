@@ -13,7 +13,9 @@ Eigen::VectorXd LumpedMassFromDensity(const TetMesh& mesh, double density) {
   for (const Tetra& t : mesh.tetrahedra) {
     const Vec3& p0 = mesh.points[t[0]];
     const double volume =
-        std::abs((mesh.points[t[1]] - p0).dot((mesh.points[t[2]] - p0).cross(mesh.points[t[3]] - p0))) / 6;
+        std::abs(
+            (mesh.points[t[1]] - p0).dot((mesh.points[t[2]] - p0).cross(mesh.points[t[3]] - p0))) /
+        6;
     for (int a = 0; a < 4; ++a) m[t[a]] += density * volume / 4;
   }
   return m;
@@ -28,7 +30,8 @@ Eigen::VectorXd UniformMass(int num_nodes, double total_mass) {
 
 Eigen::VectorXd ExpandToDofs(const Eigen::VectorXd& node_values) {
   Eigen::VectorXd d(3 * node_values.size());
-  for (Eigen::Index i = 0; i < node_values.size(); ++i) d.segment<3>(3 * i).setConstant(node_values[i]);
+  for (Eigen::Index i = 0; i < node_values.size(); ++i)
+    d.segment<3>(3 * i).setConstant(node_values[i]);
   return d;
 }
 

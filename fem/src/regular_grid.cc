@@ -1,10 +1,9 @@
 #include "pliant/fem/regular_grid.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <utility>
-
-#include <Eigen/Geometry>
 
 #include "pliant/core/error.h"
 
@@ -14,8 +13,8 @@ namespace {
 void CheckGridSize(const Eigen::Vector3i& n, const char* what) {
   PLIANT_CHECK_INPUT(n.minCoeff() >= 2, core::SourceLocation{}, what, ": n = (", n.transpose(),
                      ") must have at least 2 nodes along each axis");
-  PLIANT_CHECK_INPUT(static_cast<double>(n[0]) * n[1] * n[2] < 2.0e9, core::SourceLocation{},
-                     what, ": n = (", n.transpose(), ") is too large");
+  PLIANT_CHECK_INPUT(static_cast<double>(n[0]) * n[1] * n[2] < 2.0e9, core::SourceLocation{}, what,
+                     ": n = (", n.transpose(), ") is too large");
 }
 
 }  // namespace
@@ -28,10 +27,14 @@ std::vector<Tetra> GridTetrahedra(const Eigen::Vector3i& n) {
   tets.reserve(static_cast<size_t>(6) * nx * ny * nz);
   for (int i = 0; i < nx * ny * nz; ++i) {
     const int x = i % nx, y = (i / nx) % ny, z = i / (nx * ny);
-    std::array<int, 8> c = {point(x, y, z),         point(x + 1, y, z),
-                            point(x + 1, y + 1, z), point(x, y + 1, z),
-                            point(x, y, z + 1),     point(x + 1, y, z + 1),
-                            point(x + 1, y + 1, z + 1), point(x, y + 1, z + 1)};
+    std::array<int, 8> c = {point(x, y, z),
+                            point(x + 1, y, z),
+                            point(x + 1, y + 1, z),
+                            point(x, y + 1, z),
+                            point(x, y, z + 1),
+                            point(x + 1, y, z + 1),
+                            point(x + 1, y + 1, z + 1),
+                            point(x, y + 1, z + 1)};
     bool swapped = false;
     if (!(x & 1)) {  // mirror along x
       std::swap(c[0], c[1]);
@@ -93,8 +96,9 @@ TetMesh MakeRegularGridTetMesh(const Eigen::Vector3i& n, const Vec3& min, const 
 TetMesh MakeCylinderGridTetMesh(const Eigen::Vector3i& n, const Vec3& center, const Vec3& axis,
                                 double radius, double length) {
   CheckGridSize(n, "CylinderGrid");
-  PLIANT_CHECK_INPUT(radius > 0 && length > 0, core::SourceLocation{}, "CylinderGrid: radius = ",
-                     radius, " and length = ", length, " must be positive");
+  PLIANT_CHECK_INPUT(radius > 0 && length > 0, core::SourceLocation{},
+                     "CylinderGrid: radius = ", radius, " and length = ", length,
+                     " must be positive");
   PLIANT_CHECK_INPUT(axis.norm() > 0, core::SourceLocation{}, "CylinderGrid: axis is zero");
   // Same frame construction as SOFA, so that node positions agree.
   const Vec3 axis_z = axis.normalized();

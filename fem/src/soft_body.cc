@@ -22,8 +22,8 @@ SoftBody::SoftBody(const TetMesh& mesh, const TetFemParameters& fem,
 
 void SoftBody::SetFixedNodes(const std::vector<int>& nodes) {
   for (int i : nodes)
-    PLIANT_CHECK_INPUT(i >= 0 && i < num_nodes(), core::SourceLocation{},
-                       "FixedConstraint: index ", i, " out of range [0, ", num_nodes(), ")");
+    PLIANT_CHECK_INPUT(i >= 0 && i < num_nodes(), core::SourceLocation{}, "FixedConstraint: index ",
+                       i, " out of range [0, ", num_nodes(), ")");
   fixed_.clear();
   for (int i : nodes)
     for (int a = 0; a < 3; ++a) fixed_.push_back(3 * i + a);

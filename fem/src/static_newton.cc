@@ -1,7 +1,7 @@
 #include "pliant/fem/static_newton.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "pliant/core/error.h"
@@ -10,10 +10,14 @@ namespace pliant::fem {
 
 std::string_view NewtonStatusName(NewtonStatus status) {
   switch (status) {
-    case NewtonStatus::kConverged: return "converged";
-    case NewtonStatus::kMaxIterations: return "max_iterations";
-    case NewtonStatus::kLinearSolverFailed: return "linear_solver_failed";
-    case NewtonStatus::kDiverged: return "diverged";
+    case NewtonStatus::kConverged:
+      return "converged";
+    case NewtonStatus::kMaxIterations:
+      return "max_iterations";
+    case NewtonStatus::kLinearSolverFailed:
+      return "linear_solver_failed";
+    case NewtonStatus::kDiverged:
+      return "diverged";
   }
   return "?";
 }
@@ -100,8 +104,7 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
       report.status = NewtonStatus::kDiverged;
       break;
     }
-    const double eta =
-        std::clamp(norm_f / load, options_.linear_tolerance_min, 1e-2);
+    const double eta = std::clamp(norm_f / load, options_.linear_tolerance_min, 1e-2);
     if (!SolveLinear(eta, report)) {
       report.status = NewtonStatus::kLinearSolverFailed;
       break;
@@ -147,8 +150,7 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
   }
   report.residual = norm_f / load;
   report.inverted_elements = body_.fem_data().num_inverted;
-  report.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }
 

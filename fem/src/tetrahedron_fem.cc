@@ -1,11 +1,10 @@
 #include "pliant/fem/tetrahedron_fem.h"
 
-#include <cmath>
-#include <limits>
-
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <cmath>
+#include <limits>
 
 #include "pliant/core/error.h"
 
@@ -60,16 +59,20 @@ FemMethod ParseFemMethod(std::string_view name) {
   if (name == "large") return FemMethod::kLarge;
   if (name == "polar") return FemMethod::kPolar;
   if (name == "svd") return FemMethod::kSvd;
-  throw core::InputError({}, core::StrCat("method = '", name,
-                                          "' is not one of small, large, polar, svd"));
+  throw core::InputError(
+      {}, core::StrCat("method = '", name, "' is not one of small, large, polar, svd"));
 }
 
 std::string_view FemMethodName(FemMethod method) {
   switch (method) {
-    case FemMethod::kSmall: return "small";
-    case FemMethod::kLarge: return "large";
-    case FemMethod::kPolar: return "polar";
-    case FemMethod::kSvd: return "svd";
+    case FemMethod::kSmall:
+      return "small";
+    case FemMethod::kLarge:
+      return "large";
+    case FemMethod::kPolar:
+      return "polar";
+    case FemMethod::kSvd:
+      return "svd";
   }
   return "?";
 }
@@ -125,13 +128,13 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
   PLIANT_CHECK_INPUT(p.poisson_ratio > -1 && p.poisson_ratio < 0.5, here,
                      "TetrahedronFEMForceField: poissonRatio = ", p.poisson_ratio,
                      " must be in (-1, 0.5)");
-  PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), here, "TetrahedronFEMForceField: mesh has no "
+  PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), here,
+                     "TetrahedronFEMForceField: mesh has no "
                      "tetrahedra");
   const size_t nt = mesh.tetrahedra.size();
-  PLIANT_CHECK_INPUT(p.element_young_modulus.empty() || p.element_young_modulus.size() == nt,
-                     here, "TetrahedronFEMForceField: youngModulus has ",
-                     p.element_young_modulus.size(), " values, expected 1 or ", nt,
-                     " (one per tetrahedron)");
+  PLIANT_CHECK_INPUT(p.element_young_modulus.empty() || p.element_young_modulus.size() == nt, here,
+                     "TetrahedronFEMForceField: youngModulus has ", p.element_young_modulus.size(),
+                     " values, expected 1 or ", nt, " (one per tetrahedron)");
   rest_.resize(3 * num_nodes_);
   for (int i = 0; i < num_nodes_; ++i) rest_.segment<3>(3 * i) = mesh.points[i];
   elements_.resize(nt);
@@ -139,11 +142,11 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
   for (size_t e = 0; e < nt; ++e) {
     const Tetra& t = mesh.tetrahedra[e];
     for (int a = 0; a < 4; ++a) {
-      PLIANT_CHECK_INPUT(t[a] >= 0 && t[a] < num_nodes_, here, "tetrahedron ", e,
-                         ": node index ", t[a], " out of range [0, ", num_nodes_, ")");
+      PLIANT_CHECK_INPUT(t[a] >= 0 && t[a] < num_nodes_, here, "tetrahedron ", e, ": node index ",
+                         t[a], " out of range [0, ", num_nodes_, ")");
     }
-    const double young = p.element_young_modulus.empty() ? p.young_modulus
-                                                         : p.element_young_modulus[e];
+    const double young =
+        p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
     PLIANT_CHECK_INPUT(young > 0 && std::isfinite(young), here,
                        "TetrahedronFEMForceField: youngModulus = ", young, " (tetrahedron ", e,
                        ") must be positive");
@@ -200,7 +203,8 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
         break;  // r stays identity
       case FemMethod::kLarge: {
         Mat3 frame;
-        if (EdgeFrame(ds.col(0), ds.col(1), &frame)) r.noalias() = frame.transpose() * el.rest_frame;
+        if (EdgeFrame(ds.col(0), ds.col(1), &frame))
+          r.noalias() = frame.transpose() * el.rest_frame;
         break;
       }
       case FemMethod::kPolar:
@@ -236,13 +240,14 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
 }
 
 void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
-                                             Eigen::VectorXd& f) const {
+                              Eigen::VectorXd& f) const {
   ForceLoop<false>(x, data, f, 0.0, nullptr, nullptr);
 }
 
-void TetrahedronFem::AddForceAndStiffness(
-    const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
-    std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const {
+void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
+                                          Eigen::VectorXd& f, double scale,
+                                          std::span<const std::array<int, 16>> slots,
+                                          BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
   ForceLoop<true>(x, data, f, scale, slots.data(), &matrix);
 }
@@ -286,8 +291,8 @@ void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, doub
                                   std::span<const std::array<int, 16>> slots,
                                   BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
-  const bool exact = kind == TangentKind::kExact &&
-                     (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd);
+  const bool exact =
+      kind == TangentKind::kExact && (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd);
   const int ne = num_elements();
   for (int e = 0; e < ne; ++e) {
     const TetElement& el = elements_[e];

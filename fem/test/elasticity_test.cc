@@ -1,10 +1,10 @@
 // Whole-body verification against analytic solutions: uniaxial compression, cantilever
 // bending (with a mesh-refinement study), a cylinder pressed on the table.
-#include <cmath>
-#include <cstdio>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <cstdio>
 
 #include "fem_test_util.h"
 #include "pliant/fem/boundary_conditions.h"
@@ -36,7 +36,8 @@ void UniaxialCheck(FemMethod method, double strain, double tolerance) {
   for (size_t i = 0; i < mesh.points.size(); ++i) {
     const Vec3& q = mesh.points[i];
     if (q.z() < 1e-9) dofs.push_back(3 * static_cast<int>(i) + 2);
-    if (q.norm() < 1e-9) dofs.insert(dofs.end(), {3 * static_cast<int>(i), 3 * static_cast<int>(i) + 1});
+    if (q.norm() < 1e-9)
+      dofs.insert(dofs.end(), {3 * static_cast<int>(i), 3 * static_cast<int>(i) + 1});
     if ((q - Vec3(1, 0, 0)).norm() < 1e-9) dofs.push_back(3 * static_cast<int>(i) + 1);
   }
   body.AddFixedDofs(dofs);
@@ -98,15 +99,15 @@ TEST(Elasticity, CantileverBendingConvergesToBeamTheory) {
   // Timoshenko: delta = P L^3 / (3 E I) + P L / (kappa G A), kappa = 5/6, I = 1/12, A = 1.
   const double load = 1.0, young = 1e5, nu = 0.3, length = 10;
   const double shear = young / (2 * (1 + nu));
-  const double beam = load * std::pow(length, 3) / (3 * young / 12.0) +
-                      load * length / (5.0 / 6.0 * shear);
+  const double beam =
+      load * std::pow(length, 3) / (3 * young / 12.0) + load * length / (5.0 / 6.0 * shear);
   std::vector<double> errors, tips;
   for (int n : {1, 2, 4, 8}) {
     const double tip = CantileverTip(n, load);
     tips.push_back(tip);
     errors.push_back(std::abs(tip - beam) / beam);
-    std::printf("cells across %d: tip %.6e, beam theory %.6e, relative error %.4f\n", n, tip,
-                beam, errors.back());
+    std::printf("cells across %d: tip %.6e, beam theory %.6e, relative error %.4f\n", n, tip, beam,
+                errors.back());
   }
   // Linear tetrahedra are too stiff in bending (shear locking), so coarse meshes are far off;
   // the error must fall at every refinement, faster and faster as the asymptotic O(h^2)

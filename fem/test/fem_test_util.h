@@ -1,12 +1,11 @@
 // Helpers shared by the fem tests.
 #pragma once
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <functional>
 #include <map>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "pliant/fem/boundary_conditions.h"
 #include "pliant/fem/tet_mesh.h"
@@ -35,9 +34,9 @@ inline std::vector<PointForce> TractionLoads(const TetMesh& mesh,
     if (count != 1) continue;
     if (!on_face(mesh.points[f[0]]) || !on_face(mesh.points[f[1]]) || !on_face(mesh.points[f[2]]))
       continue;
-    const double area = 0.5 * (mesh.points[f[1]] - mesh.points[f[0]])
-                                  .cross(mesh.points[f[2]] - mesh.points[f[0]])
-                                  .norm();
+    const double area =
+        0.5 *
+        (mesh.points[f[1]] - mesh.points[f[0]]).cross(mesh.points[f[2]] - mesh.points[f[0]]).norm();
     for (int a : f) {
       auto [it, inserted] = load.try_emplace(a, Vec3::Zero());
       it->second += area / 3 * traction;

@@ -1,10 +1,10 @@
 #include "pliant/fem/regular_grid.h"
 
-#include <algorithm>
-#include <map>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
+#include <algorithm>
+#include <map>
 
 #include "pliant/core/error.h"
 

@@ -1,6 +1,7 @@
 // Linear solvers, masses and the time/static solvers' contracts.
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+
+#include <Eigen/Dense>
 
 #include "pliant/core/error.h"
 #include "pliant/fem/implicit_euler.h"
@@ -30,7 +31,8 @@ struct System {
   System() {
     body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2)));
     std::srand(1);
-    Eigen::VectorXd x = body.fem().rest_positions() + 0.05 * Eigen::VectorXd::Random(body.num_dofs());
+    Eigen::VectorXd x =
+        body.fem().rest_positions() + 0.05 * Eigen::VectorXd::Random(body.num_dofs());
     Eigen::VectorXd f(body.num_dofs());
     body.ComputeForce(x, f);
     body.AssembleStiffness(1e-2, TangentKind::kCorotational, a);
@@ -85,7 +87,8 @@ TEST(LinearSolvers, FactorPcgReusesTheFactorAndMatchesDirect) {
   EXPECT_EQ(pcg.num_refactorizations(), 1);
   // The matrix drifts by a few percent: CG with the old factor converges in a few iterations.
   BlockSparseMatrix drifted = s.a;
-  for (size_t k = 0; k < drifted.values().size(); ++k) drifted.values()[k] *= 1.0 + 0.02 * std::sin(k);
+  for (size_t k = 0; k < drifted.values().size(); ++k)
+    drifted.values()[k] *= 1.0 + 0.02 * std::sin(k);
   // keep it symmetric: the diagonal blocks must stay symmetric
   for (int i = 0; i < drifted.num_block_rows(); ++i) {
     double* d = drifted.block(drifted.diagonal_block(i));

@@ -2,18 +2,19 @@
 // against finite differences, inverted elements, input errors.
 #include "pliant/fem/tetrahedron_fem.h"
 
+#include <gtest/gtest.h>
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "fem_test_util.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/boundary_conditions.h"
 #include "pliant/fem/mass.h"
 #include "pliant/fem/regular_grid.h"
 #include "pliant/fem/soft_body.h"
 #include "pliant/fem/static_newton.h"
-#include "fem_test_util.h"
 
 namespace pliant::fem {
 namespace {
@@ -43,8 +44,8 @@ double PatchError(FemMethod method, const Mat3& f) {
   std::vector<int> boundary;
   for (size_t i = 0; i < mesh.points.size(); ++i) {
     const Vec3& p = mesh.points[i];
-    if (p.x() < 1e-9 || p.x() > 1 - 1e-9 || p.y() < 1e-9 || p.y() > 0.8 - 1e-9 ||
-        p.z() < 1e-9 || p.z() > 1.3 - 1e-9)
+    if (p.x() < 1e-9 || p.x() > 1 - 1e-9 || p.y() < 1e-9 || p.y() > 0.8 - 1e-9 || p.z() < 1e-9 ||
+        p.z() > 1.3 - 1e-9)
       boundary.push_back(static_cast<int>(i));
   }
   body.SetFixedNodes(boundary);
@@ -281,12 +282,14 @@ namespace {
 TEST(TetrahedronFem, PolarRotationWarmMatchesSvd) {
   std::srand(11);
   for (int trial = 0; trial < 50; ++trial) {
-    const Mat3 q = Eigen::AngleAxisd(3.0 * trial / 50, Vec3::Random().normalized()).toRotationMatrix();
+    const Mat3 q =
+        Eigen::AngleAxisd(3.0 * trial / 50, Vec3::Random().normalized()).toRotationMatrix();
     const Mat3 u = Mat3::Identity() + 0.3 * Mat3::Random();
     const Mat3 f = q * (u * u.transpose()).sqrt();  // SPD stretch
     const Mat3 exact = InvertibleRotation(f, nullptr);
     EXPECT_LT((PolarRotation(f) - exact).norm(), 1e-12);
-    const Mat3 guess = exact * Eigen::AngleAxisd(0.1, Vec3::Random().normalized()).toRotationMatrix();
+    const Mat3 guess =
+        exact * Eigen::AngleAxisd(0.1, Vec3::Random().normalized()).toRotationMatrix();
     EXPECT_LT((PolarRotationWarm(f, guess) - exact).norm(), 1e-12);
     EXPECT_LT((PolarRotationWarm(f, Mat3::Identity()) - exact).norm(), 1e-12);
   }

@@ -9,10 +9,9 @@
 // A 3N vector stacks node vectors: entry 3 i + a is component a of node i.
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/tet_mesh.h"
 

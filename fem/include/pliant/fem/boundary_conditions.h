@@ -2,10 +2,9 @@
 // constant point forces, and a rigid frictionless unilateral penalty plane (the table).
 #pragma once
 
+#include <Eigen/Core>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/tet_mesh.h"
 

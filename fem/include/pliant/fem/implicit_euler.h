@@ -33,7 +33,7 @@ struct ImplicitEulerOptions {
 
 struct StepReport {
   int linear_iterations = 0;
-  bool linear_converged = true;   ///< false: CG hit its cap / factorisation failed
+  bool linear_converged = true;  ///< false: CG hit its cap / factorisation failed
   bool refactorized = false;
   int inverted_elements = 0;
   double force_seconds = 0;     ///< rotations, forces and element stiffness (one pass)

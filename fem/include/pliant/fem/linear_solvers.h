@@ -13,10 +13,9 @@
 // All solves run without allocation once the sizes are set.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <memory>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/block_sparse_matrix.h"
 
@@ -24,8 +23,8 @@ namespace pliant::fem {
 
 struct CgOptions {
   int max_iterations = 25;
-  double tolerance = 1e-10;    ///< on |r| / |b|
-  double threshold = 1e-30;    ///< smallest accepted p^T A p (breakdown guard)
+  double tolerance = 1e-10;  ///< on |r| / |b|
+  double threshold = 1e-30;  ///< smallest accepted p^T A p (breakdown guard)
 };
 
 struct CgResult {
@@ -78,15 +77,15 @@ class CholmodSolver {
 };
 
 struct FactorPcgOptions {
-  double tolerance = 1e-10;      ///< CG stop on |r| / |b|
-  int max_iterations = 50;       ///< then refactorise and solve directly
-  int refactor_iterations = 8;   ///< refactorise at the next solve once CG needs this many
+  double tolerance = 1e-10;     ///< CG stop on |r| / |b|
+  int max_iterations = 50;      ///< then refactorise and solve directly
+  int refactor_iterations = 8;  ///< refactorise at the next solve once CG needs this many
 };
 
 struct FactorPcgResult {
-  int iterations = 0;          ///< CG iterations (0 for a direct solve after refactorising)
-  bool refactorized = false;   ///< this solve computed a new factor
-  bool ok = true;              ///< false if the matrix could not be factorised
+  int iterations = 0;         ///< CG iterations (0 for a direct solve after refactorising)
+  bool refactorized = false;  ///< this solve computed a new factor
+  bool ok = true;             ///< false if the matrix could not be factorised
   double relative_residual = 0;
 };
 

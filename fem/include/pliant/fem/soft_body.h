@@ -7,11 +7,10 @@
 // semidefinite for the corotational tangent. Vectors are 3N, node-major.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/boundary_conditions.h"
@@ -46,7 +45,7 @@ class SoftBody {
   int num_dofs() const { return 3 * fem_.num_nodes(); }
   const TetrahedronFem& fem() const { return fem_; }
   const TetFemData& fem_data() const { return data_; }
-  const Eigen::VectorXd& mass() const { return mass_; }  ///< 3N diagonal of M (kg)
+  const Eigen::VectorXd& mass() const { return mass_; }          ///< 3N diagonal of M (kg)
   const std::vector<int>& fixed_dofs() const { return fixed_; }  ///< sorted scalar dofs
   const std::vector<PointForce>& point_forces() const { return point_forces_; }
   const std::optional<PenaltyPlane>& plane() const { return plane_; }

@@ -4,19 +4,18 @@
 // with a backtracking line search (alpha = 1, 1/2, ...): for conservative methods (small,
 // polar, svd) on the total potential energy Pi (Armijo: Pi(x + alpha dx) <= Pi(x) -
 // 1e-4 alpha f.dx), which accepts the good steps of a rotating beam that transiently raise
-// |f|; for `large` (no energy) on |f|, taking the full step when no cut reduces |f|. Converged when |f| <= force_tolerance * F_ref, F_ref = max(|f_ext|,
-// |f(x_0)|) (the load, or the initial residual when displacements drive the problem), and
-// |dx|_inf <= displacement_tolerance * L (L = rest bounding-box diagonal). If the exact
-// tangent is not positive definite, the iteration falls back to the corotational one.
-// Iterative linear solves are inexact Newton [Eisenstat & Walker 1996]: CG stops at
-// |r| <= eta |f|, eta = clamp(|f| / F_ref, linear_tolerance_min, 1e-2), which keeps quadratic
-// convergence near the solution and wastes no CG iterations far from it.
-// Solve never throws; the status says how it ended.
+// |f|; for `large` (no energy) on |f|, taking the full step when no cut reduces |f|. Converged when
+// |f| <= force_tolerance * F_ref, F_ref = max(|f_ext|, |f(x_0)|) (the load, or the initial residual
+// when displacements drive the problem), and |dx|_inf <= displacement_tolerance * L (L = rest
+// bounding-box diagonal). If the exact tangent is not positive definite, the iteration falls back
+// to the corotational one. Iterative linear solves are inexact Newton [Eisenstat & Walker 1996]: CG
+// stops at |r| <= eta |f|, eta = clamp(|f| / F_ref, linear_tolerance_min, 1e-2), which keeps
+// quadratic convergence near the solution and wastes no CG iterations far from it. Solve never
+// throws; the status says how it ended.
 #pragma once
 
-#include <string_view>
-
 #include <Eigen/Core>
+#include <string_view>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/implicit_euler.h"
@@ -44,12 +43,12 @@ struct StaticNewtonOptions {
 struct NewtonReport {
   NewtonStatus status = NewtonStatus::kMaxIterations;
   int iterations = 0;
-  double residual = 0;    ///< |f| / F_ref at exit
-  double increment = 0;   ///< |dx|_inf / L of the last iteration
+  double residual = 0;   ///< |f| / F_ref at exit
+  double increment = 0;  ///< |dx|_inf / L of the last iteration
   int linear_iterations = 0;
   int refactorizations = 0;
   int line_search_cuts = 0;
-  int tangent_fallbacks = 0;   ///< iterations that used the corotational tangent instead
+  int tangent_fallbacks = 0;  ///< iterations that used the corotational tangent instead
   int inverted_elements = 0;
   double seconds = 0;
 };

@@ -27,12 +27,11 @@
 // changes (rotations, stretches, inverted elements).
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <span>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/tet_mesh.h"
@@ -61,20 +60,20 @@ struct TetFemParameters {
 
 /// Constant per-element data.
 struct TetElement {
-  Mat3 dm_inv;                 ///< D_m^-1 (1/m)
-  Mat3 rest_frame;             ///< R0 of method `large` (rows: frame axes in world)
+  Mat3 dm_inv;      ///< D_m^-1 (1/m)
+  Mat3 rest_frame;  ///< R0 of method `large` (rows: frame axes in world)
   std::array<int, 4> nodes;
-  double volume;               ///< V (m^3)
-  double lambda, mu;           ///< Lamé coefficients (Pa)
+  double volume;      ///< V (m^3)
+  double lambda, mu;  ///< Lamé coefficients (Pa)
 };
 
 /// Per-step data of the force field.
 struct TetFemData {
-  std::vector<Mat3> rotation;  ///< #T element rotations R (rest -> current)
-  std::vector<Mat3> stretch;   ///< #T S = R^T F (polar/svd), for the exact tangent
+  std::vector<Mat3> rotation;           ///< #T element rotations R (rest -> current)
+  std::vector<Mat3> stretch;            ///< #T S = R^T F (polar/svd), for the exact tangent
   std::vector<unsigned char> inverted;  ///< #T, 1 where det F <= 0 at the last force evaluation
-  int num_inverted = 0;        ///< elements with det F <= 0 at the last force evaluation
-  double energy = 0;           ///< sum V (mu eps:eps + lambda/2 tr(eps)^2) at the last AddForce (J)
+  int num_inverted = 0;                 ///< elements with det F <= 0 at the last force evaluation
+  double energy = 0;  ///< sum V (mu eps:eps + lambda/2 tr(eps)^2) at the last AddForce (J)
 };
 
 class TetrahedronFem {
