@@ -90,11 +90,8 @@ std::vector<Vec3> SolvePliant(const TetMesh& mesh, FemMethod method, double load
   // `large` has no exact tangent (its QR frame's derivative is left out, as in SOFA), so its
   // Newton converges linearly and needs more iterations.
   options.max_iterations = method == FemMethod::kLarge ? 400 : 50;
-  // Plain Newton: the backtracking line search on |f| stalls in bending, because the first
-  // linearised step of a rotating beam stretches it and |f| grows although the step is good
-  // (from rest at PL^2/EI = 0.5 it cuts the step to nothing and stops at |f| ~ 0.98 |f_0|;
-  // without it Newton converges in 9 iterations). Reported to the solver's owner.
-  options.line_search = false;
+  // The solver's defaults otherwise: exact tangent, line search (on the energy for polar and
+  // svd; a search on |f| stalled on this beam, see docs/meshes.md).
   StaticNewtonSolver solver(body, options);
   const std::vector<PointForce> full = EndLoads(mesh, load);
   for (int s = 1; s <= steps; ++s) {
