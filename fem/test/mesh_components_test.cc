@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <sstream>
 
 #include "mesh_test_util.h"
+#include "pliant/core/scene.h"
 
 namespace pliant::fem {
 namespace {
@@ -118,6 +121,36 @@ TEST(MeshComponents, EveryFieldHasHelp) {
   }
   EXPECT_EQ(cylinder.FindField("radius")->units(), "m");
   EXPECT_EQ(gmsh.FindField("position")->options().kind, core::FieldKind::kOutput);
+}
+
+// The way a user gets them: from XML, through the fem plugin.
+TEST(MeshComponents, FromXmlThroughThePlugin) {
+  setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1);
+  const std::string file = (DataDir() / "scene.xml").string();
+  auto scene = core::Scene::LoadString(
+      "<Node>\n"
+      "  <RequiredPlugin name='fem'/>\n"
+      "  <MeshGmshLoader name='loader' filename='two_tets_41.msh'/>\n"
+      "  <CylinderMesh name='cylinder' radius='0.02' height='0.05' elementSize='0.01'/>\n"
+      "  <MeshSurfaceLoader name='skin' filename='cube_quads.obj'/>\n"
+      "</Node>\n",
+      file);
+  scene->Init();
+  EXPECT_EQ(scene->FindField("loader.tetrahedra")->ValueString(), "0 1 2 3 1 2 3 4");
+  EXPECT_EQ(scene->FindField("loader.nodeTags")->ValueString(), "10 20 30 40 50");
+  EXPECT_FALSE(scene->FindField("cylinder.tetrahedra")->ValueString().empty());
+  std::istringstream triangles(scene->FindField("skin.triangles")->ValueString());
+  int count = 0;
+  for (int index; triangles >> index; ++count) EXPECT_LT(index, 8);
+  EXPECT_EQ(count, 3 * 12) << "the quads of the OBJ cube, triangulated";
+  const std::string error = InputErrorOf([&] {
+    core::Scene::LoadString(
+        "<Node>\n<RequiredPlugin name='fem'/>\n<CylinderMesh name='c' radius='-1'/>\n</Node>\n",
+        file)
+        ->Init();
+  });
+  EXPECT_EQ(error.rfind(file + ":3: error: ", 0), 0u) << error;
+  EXPECT_NE(error.find("radius"), std::string::npos) << error;
 }
 
 }  // namespace
