@@ -11,10 +11,11 @@
 namespace pliant::fem {
 namespace {
 
-void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
+void BM_SofaCantilever(benchmark::State& bench, FemMethod method, bool jacobi = false) {
   for (auto _ : bench) {
     bench.PauseTiming();
     SofaScene scene = MakeSofaCantilever(method);
+    scene.euler.jacobi = jacobi;
     ImplicitEulerSolver solver(*scene.body, scene.euler);
     SoftBodyState state = scene.body->RestState();
     double force = 0, assembly = 0, solve = 0;
@@ -53,6 +54,10 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method) {
   }
 }
 BENCHMARK_CAPTURE(BM_SofaCantilever, large, FemMethod::kLarge)->Unit(benchmark::kMillisecond);
+// Same scene, CG with the Jacobi preconditioner (not SOFA's solver: converges further in the
+// same 25-iteration cap).
+BENCHMARK_CAPTURE(BM_SofaCantilever, large_jacobi, FemMethod::kLarge, true)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SofaCantilever, polar, FemMethod::kPolar)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SofaCantilever, svd, FemMethod::kSvd)->Unit(benchmark::kMillisecond);
 

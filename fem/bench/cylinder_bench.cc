@@ -73,7 +73,7 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
     options.displacement_tolerance = 1e-8;
     StaticNewtonSolver solver(*scene.body, options);
     SoftBodyState state = scene.body->RestState();
-    int iterations = 0, refactorizations = 0, linear = 0;
+    int iterations = 0, refactorizations = 0, linear = 0, cuts = 0;
     double seconds = 0;
     bool all_converged = true;
     bench.ResumeTiming();
@@ -84,6 +84,7 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
       iterations += r.iterations;
       refactorizations += r.refactorizations;
       linear += r.linear_iterations;
+      cuts += r.line_search_cuts;
       seconds += r.seconds;
       all_converged &= r.status == NewtonStatus::kConverged;
     }
@@ -95,6 +96,7 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
     bench.counters["newton_iters"] = iterations;
     bench.counters["refactorizations"] = refactorizations;
     bench.counters["cg_iters"] = linear;
+    bench.counters["line_search_cuts"] = cuts;
     bench.counters["converged"] = all_converged;
     bench.counters["peak_rss_MB"] = bench::PeakRssMb();
     std::printf("newton %s: tip (%.10f %.10f %.10f)\n",

@@ -73,7 +73,11 @@ CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const
   Operator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) { a.Multiply(in, out); };
   Operator pre;
   if (jacobi) {
-    inv_diag_ = a.Diagonal().cwiseInverse();
+    inv_diag_.resize(a.rows());
+    for (int i = 0; i < a.num_block_rows(); ++i) {  // diag(A)^-1 without a temporary
+      const double* d = a.block(a.diagonal_block(i));
+      inv_diag_.segment<3>(3 * i) << 1 / d[0], 1 / d[4], 1 / d[8];
+    }
     pre = [this](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
       out = inv_diag_.cwiseProduct(in);
     };
