@@ -108,8 +108,8 @@ TetMesh ParseVtkMesh(std::string_view contents, const std::string& source_name,
   PLIANT_CHECK_INPUT(known, c.At(ln), "unsupported VTK file version '", version,
                      "' (supported: 1.0 to 4.2 and 5.1)");
   const bool v5 = version == "5.1";
-  PLIANT_CHECK_INPUT(c.NextLine(&line, &ln), c.At(ln), "the file ends before the title line");
-  PLIANT_CHECK_INPUT(c.NextLine(&line, &ln), c.At(ln), "the file ends before ASCII/BINARY");
+  PLIANT_CHECK_INPUT(c.NextLine(&line, &ln), c.At(c.line()), "the file ends before the title line");
+  PLIANT_CHECK_INPUT(c.NextLine(&line, &ln), c.At(c.line()), "the file ends before ASCII/BINARY");
   PLIANT_CHECK_INPUT(line != "BINARY", c.At(ln),
                      "binary legacy VTK is not supported: save the file as ASCII");
   PLIANT_CHECK_INPUT(line == "ASCII", c.At(ln), "expected ASCII on line 3, got '",

@@ -378,6 +378,71 @@ TEST_F(MeshGmshErrors, Msh41BlockCounts) {
             "bad.msh:42: error: element 6 refers to node tag 51, which is not in $Nodes");
 }
 
+TEST_F(MeshGmshErrors, RepeatedSections) {
+  const size_t a = good22_.find("$Nodes"), b = good22_.find("$Elements");
+  const std::string nodes = good22_.substr(a, b - a);
+  EXPECT_EQ(Error(good22_.substr(0, b) + nodes + good22_.substr(b)),
+            "bad.msh:17: error: second $Nodes section (first at line 9)");
+  EXPECT_EQ(Error(good22_ + good22_.substr(b)), "bad.msh:26: error: second $Elements section");
+}
+
+TEST_F(MeshGmshErrors, FileEndsWhereANumberWasExpected) {
+  EXPECT_EQ(Error(good22_.substr(0, good22_.find("$Nodes") + 7)),
+            "bad.msh:10: error: the file ends where the node count of $Nodes was expected");
+}
+
+TEST_F(MeshGmshErrors, CountLargerThanTheFile) {
+  const std::string e = Error(Replace(good22_, "$Nodes\n5\n", "$Nodes\n500\n"));
+  EXPECT_EQ(e.rfind("bad.msh:10: error: node count = 500 is more than the rest of the file can "
+                    "hold (",
+                    0),
+            0u)
+      << e;
+}
+
+TEST_F(MeshGmshErrors, Msh41BlockHeaders) {
+  EXPECT_EQ(Error(Replace(good41_, "$Elements\n4 6 1 6", "$Elements\n4 7 1 7")),
+            "bad.msh:32: error: $Elements declares 7 elements but its 4 blocks hold 6");
+  EXPECT_EQ(Error(Replace(good41_, "3 1 4 2\n", "3 1 99 2\n")),
+            "bad.msh:40: error: element block has unknown element type 99");
+  EXPECT_EQ(Error(Replace(good41_, "3 1 0 4\n", "5 1 0 4\n")),
+            "bad.msh:21: error: bad node block header: entity dimension 5, parametric 0");
+}
+
+TEST_F(MeshGmshErrors, NonManifoldMesh) {
+  std::string text = Replace(good22_, "$Nodes\n5\n", "$Nodes\n6\n");
+  text = Replace(text, "50 1 1 1\n", "50 1 1 1\n60 0.9 0.9 0.9\n");
+  text = Replace(text, "$Elements\n6\n", "$Elements\n7\n");
+  text = Replace(text, "$EndElements", "7 4 2 8 1 20 30 40 60\n$EndElements");
+  EXPECT_EQ(Error(text),
+            "bad.msh: error: face (1, 2, 3) is shared by more than two tetrahedra (0, 2 and "
+            "another): the mesh is not a manifold");
+}
+
+TEST_F(MeshGmshErrors, BadOption) {
+  MeshLoadOptions options;
+  options.degenerate_ratio = -1;
+  EXPECT_EQ(InputErrorOf([&] { ParseGmshMesh(good22_, "bad.msh", options); }),
+            "bad.msh: error: degenerate_ratio = -1 must be >= 0");
+}
+
+TEST_F(MeshGmshErrors, BadBinaryHeaders) {
+  std::string bytes = ReadText(DataDir() / "gmsh_cylinder_41_binary.msh");
+  const size_t at = bytes.find("4.1 1 8\n") + 8;
+  bytes.replace(at, 4, std::string("\2\0\0\0", 4));
+  EXPECT_EQ(Error(bytes), "bad.msh:3: error: bad endianness check in a binary MSH file");
+  // MSH 2.2 binary: the first element header claims more elements than declared.
+  std::string b22 = ReadText(DataDir() / "gmsh_cylinder_22_binary.msh");
+  const size_t count = b22.find("$Elements\n") + 10;
+  const size_t header = b22.find('\n', count) + 1;
+  b22.replace(header + 4, 4, std::string("\xff\xff\xff\x7f", 4));  // num-elm-follow
+  const std::string e = Error(b22);
+  EXPECT_NE(e.find(": error: bad binary element header: 2147483647 elements with 2 tags, with "
+                   "396 of the declared 396 elements left"),
+            std::string::npos)
+      << e;
+}
+
 TEST_F(MeshGmshErrors, TruncatedBinary) {
   const std::string bytes = ReadText(DataDir() / "gmsh_cylinder_41_binary.msh");
   const std::string cut = bytes.substr(0, bytes.find("$EndNodes") - 100);

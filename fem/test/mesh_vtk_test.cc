@@ -158,6 +158,50 @@ TEST_F(MeshVtkErrors, InvertedCell) {
             "orientation = fix to reorder its vertices");
 }
 
+TEST_F(MeshVtkErrors, HeaderLines) {
+  EXPECT_EQ(Error("# vtk DataFile Version 4.2\n"),
+            "bad.vtk:2: error: the file ends before the title line");
+  EXPECT_EQ(Error(Replace(good_, "ASCII", "ascii")),
+            "bad.vtk:3: error: expected ASCII on line 3, got 'ascii'");
+  EXPECT_EQ(Error(Replace(good_, "DATASET UNSTRUCTURED_GRID", "DATA UNSTRUCTURED_GRID")),
+            "bad.vtk:4: error: expected DATASET, got 'DATA'");
+}
+
+TEST_F(MeshVtkErrors, PointsSection) {
+  EXPECT_EQ(Error(Replace(good_, "POINTS 5 double", "POINTS 5 quad")),
+            "bad.vtk:5: error: unknown POINTS data type 'quad'");
+  const size_t cells = good_.find("CELLS");
+  EXPECT_EQ(Error(good_.substr(0, cells) + good_.substr(good_.find("POINTS"))),
+            "bad.vtk:9: error: second POINTS section");
+  const std::string e = Error(Replace(good_, "POINTS 5", "POINTS 500"));
+  EXPECT_EQ(e.rfind("bad.vtk:5: error: the point count = 500 is more than the rest of the file "
+                    "can hold (",
+                    0),
+            0u)
+      << e;
+}
+
+TEST_F(MeshVtkErrors, FieldData) {
+  // A dataset-level FIELD block (e.g. TIME) is skipped; a truncated one is an error.
+  const std::string field = "DATASET UNSTRUCTURED_GRID\nFIELD FieldData 1\nTIME 1 1 double\n";
+  ExpectTwoTets(
+      ParseVtkMesh(Replace(good_, "DATASET UNSTRUCTURED_GRID\n", field + "0.5\n"), "field.vtk"));
+  EXPECT_EQ(Error(good_.substr(0, good_.find("DATASET")) + field),
+            "bad.vtk:7: error: the file ends where a field value was expected");
+}
+
+TEST_F(MeshVtkErrors, CellPointCount) {
+  EXPECT_EQ(Error(Replace(good_, "CELLS 5 20\n4 0 1 2 3", "CELLS 5 20\n0 0 1 2 3")),
+            "bad.vtk:10: error: cell 0 has 0 points");
+}
+
+TEST_F(MeshVtkErrors, Vtk51Layout) {
+  EXPECT_EQ(Error(Replace(good51_, "0 4 8 11 14", "0 8 4 11 14")),
+            "bad.vtk:10: error: OFFSETS decrease at cell 1");
+  EXPECT_EQ(Error(Replace(good51_, "CONNECTIVITY vtktypeint64", "CONNECT vtktypeint64")),
+            "bad.vtk:13: error: expected CONNECTIVITY, got 'CONNECT'");
+}
+
 TEST_F(MeshVtkErrors, Vtk51Offsets) {
   EXPECT_EQ(Error(Replace(good51_, "0 4 8 11 14", "0 4 8 11 13")),
             "bad.vtk:12: error: OFFSETS must start at 0 and end at the connectivity size 14, got "
