@@ -1,6 +1,6 @@
 // Mesh loaders and writers: Gmsh MSH 2.2 / 4.1 (ASCII and binary), VTK legacy unstructured grids
-// (ASCII, versions 2.0 to 5.1) into a TetMesh; STL / OBJ / PLY / ... surfaces through assimp into
-// a SurfaceMesh for display and collision. See docs/meshes.md.
+// (ASCII, versions 1.0 to 4.2 and 5.1) into a TetMesh; STL / OBJ / PLY / ... surfaces through
+// assimp into a SurfaceMesh for display and collision. See docs/meshes.md.
 //
 // Conventions (the same for every loader):
 //  - Lengths are whatever the file holds; Pliant expects metres (m). Nothing is rescaled.
@@ -72,7 +72,7 @@ TetMesh LoadGmshMesh(const std::filesystem::path& file, const MeshLoadOptions& o
 TetMesh ParseGmshMesh(std::string_view contents, const std::string& source_name,
                       const MeshLoadOptions& options = {}, MeshLoadReport* report = nullptr);
 
-/// VTK legacy `DATASET UNSTRUCTURED_GRID`, ASCII, file versions 2.0 to 5.1 (the 5.1
+/// VTK legacy `DATASET UNSTRUCTURED_GRID`, ASCII, file versions 1.0 to 4.2 and 5.1 (the 5.1
 /// OFFSETS/CONNECTIVITY layout included). POINT_DATA / CELL_DATA and later sections are ignored.
 TetMesh LoadVtkMesh(const std::filesystem::path& file, const MeshLoadOptions& options = {},
                     MeshLoadReport* report = nullptr);
