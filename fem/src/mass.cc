@@ -21,7 +21,7 @@ Eigen::VectorXd LumpedMassFromDensity(const TetMesh& mesh, double density) {
   return m;
 }
 
-Eigen::VectorXd UniformMass(int num_nodes, double total_mass) {
+Eigen::VectorXd UniformNodeMasses(int num_nodes, double total_mass) {
   PLIANT_CHECK_INPUT(num_nodes > 0 && total_mass > 0, core::SourceLocation{},
                      "UniformMass: totalMass = ", total_mass, " must be positive (", num_nodes,
                      " nodes)");

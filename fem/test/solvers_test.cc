@@ -111,10 +111,10 @@ TEST(Mass, LumpedFromDensityAndUniform) {
   EXPECT_NEAR(m.sum(), 0.2 * 6, 1e-12);
   // A corner node of the 6-tet cut belongs to 1 or 2 tets of its hex; an interior node to many.
   EXPECT_GT(m.maxCoeff(), 3 * m.minCoeff());
-  const Eigen::VectorXd u = UniformMass(60, 3.0);
+  const Eigen::VectorXd u = UniformNodeMasses(60, 3.0);
   EXPECT_NEAR(u.sum(), 3.0, 1e-12);
   EXPECT_THROW(LumpedMassFromDensity(mesh, 0), core::InputError);
-  EXPECT_THROW(UniformMass(10, -1), core::InputError);
+  EXPECT_THROW(UniformNodeMasses(10, -1), core::InputError);
 }
 
 TEST(StaticNewton, ReportsNonConvergenceWithoutThrowing) {

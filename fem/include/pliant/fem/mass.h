@@ -14,7 +14,7 @@ namespace pliant::fem {
 Eigen::VectorXd LumpedMassFromDensity(const TetMesh& mesh, double density);
 
 /// SOFA's UniformMass with totalMass: every node gets total_mass / #V (kg).
-Eigen::VectorXd UniformMass(int num_nodes, double total_mass);
+Eigen::VectorXd UniformNodeMasses(int num_nodes, double total_mass);
 
 /// #V node masses -> 3N diagonal of the mass matrix.
 Eigen::VectorXd ExpandToDofs(const Eigen::VectorXd& node_values);
