@@ -212,7 +212,18 @@ void CLIKController::Init() {
     driver_ = std::make_unique<SimulatedSvhDriver>(d);
   }
   ticks_ = 0;
-  motorCommands.edit().assign(command_.data(), command_.data() + nm);
+  // The outputs have their final sizes from init on (monitors fix their columns then).
+  for (size_t i = 0; i < fingers_.size(); ++i) x_d_.col(fingers_[i]) = targets->positions()[i];
+  UpdateOutputs();
+}
+
+void CLIKController::UpdateOutputs() {
+  const ClikErrors errors = clik_->Errors(hand->kinematics().p_WT, x_d_);
+  fingerErrors.edit().assign(errors.per_finger.data(),
+                             errors.per_finger.data() + errors.per_finger.size());
+  centroidError.edit() = errors.centroid;
+  maxError.edit() = errors.max;
+  motorCommands.edit().assign(command_.data(), command_.data() + command_.size());
 }
 
 void CLIKController::Reset() { Init(); }
@@ -265,12 +276,7 @@ void CLIKController::Solve(const core::StepContext& context) {
     Tick();
     ++ticks_;
   }
-  const ClikErrors errors = clik_->Errors(hand->kinematics().p_WT, x_d_);
-  fingerErrors.edit().assign(errors.per_finger.data(),
-                             errors.per_finger.data() + errors.per_finger.size());
-  centroidError.edit() = errors.centroid;
-  maxError.edit() = errors.max;
-  motorCommands.edit().assign(command_.data(), command_.data() + command_.size());
+  UpdateOutputs();
 }
 
 PLIANT_REGISTER_COMPONENT(SchunkHand, "Robot",

@@ -155,6 +155,7 @@ class CLIKController final : public core::Component, public core::Solver {
 
  private:
   void Tick();
+  void UpdateOutputs();
   std::unique_ptr<ClikController> clik_;
   std::unique_ptr<SimulatedSvhDriver> driver_;
   std::vector<int> fingers_;
