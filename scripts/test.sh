@@ -22,7 +22,10 @@ if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
     testplugin_bad_api testplugin_no_entry core_field_test core_scene_loader_test \
     core_animation_loop_test core_plugin_test core_state_io_test runner_test \
     example_harmonic_oscillator_test
-  ctest --preset asan -j "$jobs" -R '^(FieldTest|SceneLoaderTest|AnimationLoopTest|PluginTest|StateIoTest|RunnerTest|HarmonicOscillatorTest)\.'
+  # (the snapshot test renders through Mesa's llvmpipe, which is not ours to sanitise)
+  ctest --preset asan -j "$jobs" \
+    -R '^(FieldTest|SceneLoaderTest|AnimationLoopTest|PluginTest|StateIoTest|RunnerTest|HarmonicOscillatorTest)\.' \
+    -E 'RunnerTest.SnapshotsThroughTheRenderPlugin'
 fi
 
 if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then

@@ -2,6 +2,9 @@
 pliant_add_test(NAME runner_test SOURCES runner_test.cc LIBS pliant::core nlohmann_json::nlohmann_json
   LABELS scene)
 add_dependencies(runner_test pliant pliant_example testplugin_good)
+if(TARGET pliant_render)
+  add_dependencies(runner_test pliant_render)  # --snapshot loads it
+endif()
 target_compile_definitions(runner_test PRIVATE
   PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>"
   PLIANT_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/test-plugins")

@@ -137,6 +137,37 @@ TEST_F(RunnerTest, SimulationFailureExitsWithThreeAndNamesTheComponent) {
       << r.output;
 }
 
+// Width and height from a PNG's IHDR chunk (bytes 16..23, big-endian).
+std::pair<int, int> PngSize(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char b[24] = {};
+  in.read(reinterpret_cast<char*>(b), 24);
+  auto be = [&](int i) { return (b[i] << 24) | (b[i + 1] << 16) | (b[i + 2] << 8) | b[i + 3]; };
+  return {be(16), be(20)};
+}
+
+TEST_F(RunnerTest, SnapshotsThroughTheRenderPlugin) {
+  Write("snap.xml", R"(<Node dt="0.01">
+  <RequiredPlugin name="example"/>
+  <RequiredPlugin name="render"/>
+  <Camera name="cam" width="320" height="240" position="0.1 -0.6 0.2" lookAt="0.1 0 0"/>
+  <HarmonicOscillator name="osc" restPositions="0 0 0  0.2 0 0" positions="0 0 0.05  0.2 0 0"/>
+  <VisualPoints state="@osc" pointSize="8"/>
+</Node>
+)");
+  const Result last = Pliant("run " + Path("snap.xml") + " --steps 4 -q --snapshot " + Path("a.png"));
+  ASSERT_EQ(last.code, 0) << last.output;
+  EXPECT_EQ(PngSize(Path("a.png")), std::make_pair(320, 240));
+  const Result every = Pliant("run " + Path("snap.xml") + " --steps 4 -q --snapshot-every 2 "
+                              "--snapshot-dir " + Path("shots") + " --size 64x48 --camera cam");
+  ASSERT_EQ(every.code, 0) << every.output;
+  EXPECT_EQ(PngSize(Path("shots/step_000002.png")), std::make_pair(64, 48));
+  EXPECT_TRUE(fs::exists(Path("shots/step_000004.png")));
+  const Result nocam = Pliant("run " + Path("osc.xml") + " --steps 1 --snapshot " + Path("b.png"));
+  EXPECT_EQ(nocam.code, 2);
+  EXPECT_NE(nocam.output.find("has no Camera"), std::string::npos) << nocam.output;
+}
+
 TEST_F(RunnerTest, TimersListPhasesAndComponents) {
   const Result r = Pliant("run " + Path("osc.xml") + " --steps 20 --timers");
   EXPECT_EQ(r.code, 0);
