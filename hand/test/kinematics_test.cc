@@ -13,14 +13,28 @@
 
 // Counts heap allocations in the whole process, the library included. Eigen allocates with
 // malloc, not operator new, so malloc itself is interposed (glibc's __libc_malloc underneath).
+// Not under AddressSanitizer, which owns malloc.
+#if defined(__SANITIZE_ADDRESS__)
+#define PLIANT_HAND_COUNT_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define PLIANT_HAND_COUNT_MALLOC 0
+#endif
+#endif
+#ifndef PLIANT_HAND_COUNT_MALLOC
+#define PLIANT_HAND_COUNT_MALLOC 1
+#endif
+
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
+#if PLIANT_HAND_COUNT_MALLOC
 extern "C" void* __libc_malloc(std::size_t size);
 extern "C" void* malloc(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   return __libc_malloc(size);
 }
+#endif
 
 namespace pliant::hand {
 namespace {
@@ -171,6 +185,7 @@ TEST(KinematicsConventionTest, FingertipMotorsFollowTheCouplings) {
 }
 
 TEST(KinematicsHotPathTest, DoesNotAllocate) {
+  if (!PLIANT_HAND_COUNT_MALLOC) GTEST_SKIP() << "malloc belongs to the sanitizer";
   const HandModel& model = RightHand();
   KinematicsData data(model);
   const Eigen::VectorXd m = Eigen::VectorXd::Constant(9, 0.3);
