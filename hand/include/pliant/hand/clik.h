@@ -57,6 +57,7 @@ struct ClikSolveResult {
 class ClikController {
  public:
   /// Validates the options against the model (throws InputError naming the bad field).
+  /// Keeps a reference to `model`, which must outlive the controller.
   ClikController(const HandModel& model, ClikOptions options);
 
   /// One control step from measured motors m (n_m) towards targets x_d (3 x n_f; only the
