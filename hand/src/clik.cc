@@ -19,7 +19,10 @@ void CheckLimitVector(const Eigen::VectorXd& v, int n, const char* field) {
 }  // namespace
 
 ClikController::ClikController(const HandModel& model, ClikOptions options)
-    : model_(model), options_(std::move(options)), data_(model) {
+    : model_(model),
+      options_(std::move(options)),
+      data_(model),
+      ldlt_(3 * model.num_fingertips()) {  // preallocated (assigning one copies uninit state)
   const SourceLocation here{};
   const int nm = model.num_motors(), nf = model.num_fingertips();
   PLIANT_CHECK_INPUT(std::isfinite(options_.rate) && options_.rate > 0, here,
@@ -57,7 +60,6 @@ ClikController::ClikController(const HandModel& model, ClikOptions options)
   e_ = Eigen::VectorXd::Zero(3 * nf);
   J_ = Eigen::MatrixXd::Zero(3 * nf, nm);
   JJt_ = Eigen::MatrixXd::Zero(3 * nf, 3 * nf);
-  ldlt_ = Eigen::LDLT<Eigen::MatrixXd>(3 * nf);
   y_ = Eigen::VectorXd::Zero(3 * nf);
   m_dot_ = Eigen::VectorXd::Zero(nm);
   errors_.per_finger = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(options_.fingers.size()));
