@@ -43,7 +43,9 @@ function(pliant_add_test)
     PLIANT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
     PLIANT_BINARY_DIR="${PROJECT_BINARY_DIR}")
   include(GoogleTest)
+  # Tests are named <executable>.<Suite>.<Test>, so `ctest -R '^fem_'` selects a module.
   gtest_discover_tests(${ARG_NAME}
+    TEST_PREFIX "${ARG_NAME}."
     WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}"
     PROPERTIES LABELS "${ARG_LABELS}"
     DISCOVERY_TIMEOUT 60)

@@ -8,7 +8,7 @@ build=${1:-build/ci}
 pliant="$build/bin/pliant"
 [ -x "$pliant" ] || { echo "error: $pliant not built" >&2; exit 2; }
 # name scene steps: keep in step with pliant_add_scene_regression() calls in tests/CMakeLists.txt
-while read -r name scene steps; do
+while read -r name scene steps _tolerance; do
   [ -n "$name" ] || continue
   "$pliant" run "$scene" --steps "$steps" --quiet --dump-state "tests/reference/$name.json"
   echo "refreshed tests/reference/$name.json ($scene, $steps steps)"

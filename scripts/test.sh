@@ -24,8 +24,7 @@ if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
     example_harmonic_oscillator_test
   # (the snapshot test renders through Mesa's llvmpipe, which is not ours to sanitise)
   ctest --preset asan -j "$jobs" \
-    -R '^(FieldTest|SceneLoaderTest|AnimationLoopTest|PluginTest|StateIoTest|RunnerTest|HarmonicOscillatorTest)\.' \
-    -E 'RunnerTest.SnapshotsThroughTheRenderPlugin'
+    -R '^(core_|runner_test\.|HarmonicOscillatorTest\.)' -E 'SnapshotsThroughTheRenderPlugin'
 fi
 
 if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then

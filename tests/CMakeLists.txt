@@ -24,14 +24,17 @@ function(pliant_add_scene_regression name scene steps tolerance)
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
   set_tests_properties(regression_${name} PROPERTIES LABELS regression)
 endfunction()
-# One line per scene in reference/scenes.txt (name, scene, steps), shared with the refresh script.
+# One line per scene in reference/scenes.txt (name, scene, steps, tolerance), shared with the
+# refresh script. FEM scenes allow 1e-9 (OpenBLAS may sum in another order on another
+# machine); the others must agree to 1e-12.
 file(STRINGS reference/scenes.txt regression_lines)
 foreach(line ${regression_lines})
   string(REPLACE " " ";" fields "${line}")
   list(GET fields 0 name)
   list(GET fields 1 scene)
   list(GET fields 2 steps)
-  pliant_add_scene_regression(${name} ${scene} ${steps} 1e-12)
+  list(GET fields 3 tolerance)
+  pliant_add_scene_regression(${name} ${scene} ${steps} ${tolerance})
 endforeach()
 
 # Packaging: install the build, then build and test plugins/example out of tree against it.
