@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "pliant/core/snapshot.h"
+
 namespace pliant::app {
 
 constexpr int kExitOk = 0;
@@ -30,6 +32,19 @@ struct RunOptions {
   std::string size;              // "WxH"
 };
 int Run(const RunOptions& options);
+
+struct RenderOptions {
+  std::string state;   // a --dump-state file
+  std::string scene;
+  std::string output = "render.png";
+  long long step = -1;  // -1: the last frame
+  std::string camera;
+  std::string size;
+};
+int Render(const RenderOptions& options);
+
+/// Parses "WxH" into options->width/height; throws InputError ("--size") otherwise.
+void ParseSize(const std::string& size, core::SnapshotOptions* options);
 
 struct CompareOptions {
   std::string reference, current;

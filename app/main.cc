@@ -46,6 +46,16 @@ int main(int argc, char** argv) {
   cmp_cmd->add_option("--tol", compare.tol, "Largest allowed |difference| per coordinate")
       ->check(CLI::NonNegativeNumber);
 
+  RenderOptions render;
+  auto* render_cmd = app.add_subcommand("render", "Draw a dumped state through a scene's camera");
+  render_cmd->add_option("state", render.state, "A --dump-state file (.json or .csv)")->required();
+  render_cmd->add_option("--scene", render.scene, "The scene the state came from")->required();
+  render_cmd->add_option("--output,-o", render.output, "PNG written (default render.png)");
+  render_cmd->add_option("--step", render.step, "Frame to draw (default: the last)")
+      ->check(CLI::NonNegativeNumber);
+  render_cmd->add_option("--camera", render.camera, "Camera component to render from (path)");
+  render_cmd->add_option("--size", render.size, "Image size WxH in pixels");
+
   ComponentsOptions components;
   auto* comp_cmd = app.add_subcommand(
       "components", "List registered components (every plugin found is loaded), or show one");
@@ -67,6 +77,7 @@ int main(int argc, char** argv) {
   try {
     if (run_cmd->parsed()) return Run(run);
     if (cmp_cmd->parsed()) return CompareState(compare);
+    if (render_cmd->parsed()) return Render(render);
     if (comp_cmd->parsed()) return Components(components);
   } catch (const pliant::core::InputError& e) {
     std::cerr << e.what() << "\n";

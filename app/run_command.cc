@@ -65,6 +65,22 @@ void ReportInvalid(const std::vector<core::Component*>& invalid) {
   }
 }
 
+}  // namespace
+
+void ParseSize(const std::string& size, core::SnapshotOptions* options) {
+  const std::size_t x = size.find('x');
+  int w = 0, h = 0;
+  const bool ok = x != std::string::npos && core::ParseInt(size.substr(0, x), &w).empty() &&
+                  core::ParseInt(size.substr(x + 1), &h).empty() && w > 0 && h > 0 &&
+                  w <= 16384 && h <= 16384;
+  PLIANT_CHECK_INPUT(ok, SourceLocation{"--size"}, "'", size,
+                     "' is not WxH with 1 <= W, H <= 16384 (e.g. 640x480)");
+  options->width = w;
+  options->height = h;
+}
+
+namespace {
+
 // Parses --size and loads the rendering plugin when a snapshot is asked for.
 std::unique_ptr<core::SnapshotWriter> MakeSnapshotWriter(const RunOptions& o,
                                                          core::SnapshotOptions* options) {
@@ -77,18 +93,7 @@ std::unique_ptr<core::SnapshotWriter> MakeSnapshotWriter(const RunOptions& o,
     return nullptr;
   }
   options->camera = o.camera;
-  if (!o.size.empty()) {
-    const std::size_t x = o.size.find('x');
-    int w = 0, h = 0;
-    const bool ok = x != std::string::npos &&
-                    core::ParseInt(o.size.substr(0, x), &w).empty() &&
-                    core::ParseInt(o.size.substr(x + 1), &h).empty() && w > 0 && h > 0 &&
-                    w <= 16384 && h <= 16384;
-    PLIANT_CHECK_INPUT(ok, SourceLocation{"--size"}, "'", o.size,
-                       "' is not WxH with 1 <= W, H <= 16384 (e.g. 640x480)");
-    options->width = w;
-    options->height = h;
-  }
+  if (!o.size.empty()) ParseSize(o.size, options);
   core::LoadPlugin("render", {"--snapshot"});
   auto writer = core::CreateSnapshotWriter();
   PLIANT_CHECK_INPUT(writer != nullptr, SourceLocation{"--snapshot"},

@@ -163,6 +163,21 @@ TEST_F(RunnerTest, SnapshotsThroughTheRenderPlugin) {
   ASSERT_EQ(every.code, 0) << every.output;
   EXPECT_EQ(PngSize(Path("shots/step_000002.png")), std::make_pair(64, 48));
   EXPECT_TRUE(fs::exists(Path("shots/step_000004.png")));
+  // A dumped state drawn again, without stepping: the same picture as the run's last step.
+  ASSERT_EQ(Pliant("run " + Path("snap.xml") + " --steps 4 -q --dump-state " + Path("s.json")).code, 0);
+  const Result render = Pliant("render " + Path("s.json") + " --scene " + Path("snap.xml") +
+                               " -o " + Path("r.png"));
+  ASSERT_EQ(render.code, 0) << render.output;
+  EXPECT_EQ(PngSize(Path("r.png")), std::make_pair(320, 240));
+  std::ifstream a(Path("a.png"), std::ios::binary), r(Path("r.png"), std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}),
+            std::string(std::istreambuf_iterator<char>(r), {}));
+  const Result wrong = Pliant("render " + Path("s.json") + " --scene " + Path("osc.xml"));
+  EXPECT_EQ(wrong.code, 2);
+  const Result nostep = Pliant("render " + Path("s.json") + " --scene " + Path("snap.xml") +
+                               " --step 3 -o " + Path("x.png"));
+  EXPECT_EQ(nostep.code, 2);
+  EXPECT_NE(nostep.output.find("no frame for step 3"), std::string::npos) << nostep.output;
   const Result nocam = Pliant("run " + Path("osc.xml") + " --steps 1 --snapshot " + Path("b.png"));
   EXPECT_EQ(nocam.code, 2);
   EXPECT_NE(nocam.output.find("has no Camera"), std::string::npos) << nocam.output;

@@ -1,4 +1,5 @@
 #include "pliant/fem/mesh_components.h"
+#include "pliant/fem/mesh_topology.h"
 
 #include <filesystem>
 
@@ -21,7 +22,11 @@ void VolumeMeshComponent::Publish(TetMesh mesh) {
   mesh_ = std::move(mesh);
   position.set(mesh_.points);
   tetrahedra.set(mesh_.tetrahedra);
-  triangles.set(mesh_.triangles);
+  // Generated grids carry no surface of their own: publish the extracted boundary, so that
+  // `triangles` is always the outward surface (for drawing, contact and visibility).
+  triangles.set(mesh_.triangles.empty() && !mesh_.tetrahedra.empty()
+                    ? ExtractBoundary(mesh_).triangles
+                    : mesh_.triangles);
   std::vector<int> tags(mesh_.node_tags.begin(), mesh_.node_tags.end());
   nodeTags.set(std::move(tags));
 }

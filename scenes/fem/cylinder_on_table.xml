@@ -5,6 +5,11 @@
      frictionless. The table carries 5 N + the weight (contactForce). -->
 <Node name="root" dt="0.01" gravity="0 0 -9.81">
   <RequiredPlugin name="fem"/>
+  <RequiredPlugin name="render"/>
+  <!-- What `pliant run ... --snapshot out.png` draws: the surface coloured by displacement (mm),
+       the table, from a camera in front. -->
+  <Camera name="front" width="480" height="360" position="0.22 -0.28 0.16" lookAt="0 0 0.04"/>
+  <VisualPlane point="0 0 0" normal="0 0 1" halfSize="0.12" cellSize="0.02"/>
   <CylinderGridTopology name="grid" n="7 7 9" radius="0.05" length="0.1"/>
   <Node name="object">
     <MechanicalObject name="dof"/>
@@ -19,5 +24,9 @@
     <StaticSolver name="newton" topology="@../grid" state="@dof" forceField="@elastic"
                   mass="@mass" partialConstraints="@finger @spin" forces="@push"
                   contact="@table"/>
+    <!-- after the solver, which fills the state in its BwdInit: the colours are displacements
+         from that initial state -->
+    <VisualSurface state="@dof" triangles="@../grid.triangles" colorBy="displacement"
+                   scalarScale="1000"/>
   </Node>
 </Node>

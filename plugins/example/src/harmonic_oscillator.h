@@ -37,6 +37,10 @@ class HarmonicOscillator final : public core::Component,
   std::span<const Eigen::Vector3d> CurrentPositions() const override {
     return positions.value();
   }
+  bool SetCurrentPositions(std::span<const Eigen::Vector3d> p) override {
+    positions.set(std::vector<Vec3>(p.begin(), p.end()));
+    return true;
+  }
 
  private:
   void UpdateEnergy();

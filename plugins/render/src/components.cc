@@ -113,7 +113,17 @@ render::Camera Camera::ToCamera(int new_width, int new_height) const {
 // ---------------------------------------------------------------------------- VisualSurface
 
 void VisualSurface::Init() {
-  const std::size_t n = state->CurrentPositions().size();
+  PLIANT_CHECK_INPUT(range().empty() || (range().size() == 2 && range()[0] < range()[1]),
+                     range.location(), Describe(),
+                     ": range must be empty (automatic) or 'min max'"
+                     " with min < max");
+}
+
+void VisualSurface::BwdInit() {
+  // After every Init (a solver may fill its state in Init or, earlier in this node, BwdInit),
+  // so the state's initial positions are in place to check against and to measure from.
+  const auto points = state->CurrentPositions();
+  const std::size_t n = points.size();
   for (std::size_t t = 0; t < triangles().size(); ++t) {
     for (int k = 0; k < 3; ++k) {
       const int index = triangles()[t][k];
@@ -122,19 +132,10 @@ void VisualSurface::Init() {
                          " points");
     }
   }
-  PLIANT_CHECK_INPUT(range().empty() || (range().size() == 2 && range()[0] < range()[1]),
-                     range.location(), Describe(),
-                     ": range must be empty (automatic) or 'min max'"
-                     " with min < max");
   PLIANT_CHECK_INPUT(colorBy() != ColorBy::scalars || scalars().size() == n,
                      scalars.is_set() ? scalars.location() : location(), Describe(),
                      ": colorBy = scalars needs one value per state point (", n, "), got ",
                      scalars().size());
-}
-
-void VisualSurface::BwdInit() {
-  // After every Init, so the state's initial positions are in place.
-  const auto points = state->CurrentPositions();
   initial_.assign(points.begin(), points.end());
 }
 

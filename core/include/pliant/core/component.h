@@ -90,6 +90,9 @@ class StateContainer {
   virtual ~StateContainer() = default;
   /// #points x 3, current positions (m).
   virtual std::span<const Eigen::Vector3d> CurrentPositions() const = 0;
+  /// Replaces the current positions (replaying a dumped state, `pliant render`). Returns false
+  /// when this container cannot take positions from outside.
+  virtual bool SetCurrentPositions(std::span<const Eigen::Vector3d> positions) { return false; }
 };
 
 class Scene;

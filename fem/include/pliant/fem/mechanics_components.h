@@ -64,6 +64,10 @@ class MechanicalObject final : public core::Component, public core::StateContain
   PLIANT_FIELD(std::vector<Vec3>, velocity, {}, "m/s", "Node velocities (state); default: zero",
                .kind = core::FieldKind::kState);
   std::span<const Eigen::Vector3d> CurrentPositions() const override { return position.value(); }
+  bool SetCurrentPositions(std::span<const Eigen::Vector3d> p) override {
+    position.set(std::vector<Vec3>(p.begin(), p.end()));
+    return true;
+  }
 };
 
 /// Corotational linear tetrahedra (small, large = SOFA's QR frame, polar, svd).
