@@ -9,6 +9,13 @@ target_compile_definitions(runner_test PRIVATE
   PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>"
   PLIANT_TEST_PLUGIN_DIR="${CMAKE_BINARY_DIR}/test-plugins")
 
+if(TARGET pliant_render AND TARGET pliant_hand)
+  pliant_add_test(NAME hand_snapshot_test SOURCES hand_snapshot_test.cc LIBS pliant::render
+    LABELS regression)
+  add_dependencies(hand_snapshot_test pliant pliant_hand pliant_render)
+  target_compile_definitions(hand_snapshot_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
+endif()
+
 pliant_add_test(NAME registry_test SOURCES registry_test.cc LIBS pliant::core LABELS unit)
 add_dependencies(registry_test pliant)
 target_compile_definitions(registry_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
