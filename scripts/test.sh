@@ -16,13 +16,15 @@ ctest --preset ci -j "$jobs" --label-exclude bench
 ctest --preset ci -L bench  # benchmarks run once, briefly, so they cannot rot
 
 if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
-  echo "== asan: the engine and the example plugin under AddressSanitizer + UBSan"
+  echo "== asan: the engine, the example plugin and the runner under AddressSanitizer + UBSan"
   cmake --preset asan >/dev/null
-  cmake --build --preset asan -j "$jobs" --target pliant_example testplugin_good \
+  cmake --build --preset asan -j "$jobs" --target pliant pliant_example testplugin_good \
     testplugin_bad_api testplugin_no_entry core_field_test core_scene_loader_test \
-    core_animation_loop_test core_plugin_test core_state_io_test \
+    core_animation_loop_test core_plugin_test core_state_io_test runner_test \
     example_harmonic_oscillator_test
-  ctest --preset asan -j "$jobs" -R '^(core_|HarmonicOscillatorTest\.)'
+  # (the snapshot test renders through Mesa's llvmpipe, which is not ours to sanitise)
+  ctest --preset asan -j "$jobs" -R '^(core_|runner_test\.|HarmonicOscillatorTest\.)' \
+    -E 'SnapshotsThroughTheRenderPlugin'
 fi
 
 if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then
