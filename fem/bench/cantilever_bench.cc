@@ -11,11 +11,13 @@
 namespace pliant::fem {
 namespace {
 
-void BM_SofaCantilever(benchmark::State& bench, FemMethod method, bool jacobi = false) {
+void BM_SofaCantilever(benchmark::State& bench, FemMethod method, bool jacobi = false,
+                       int threads = 0) {
   for (auto _ : bench) {
     bench.PauseTiming();
     SofaScene scene = MakeSofaCantilever(method);
     scene.euler.jacobi = jacobi;
+    scene.euler.num_threads = threads;  // 0: hardware_concurrency
     ImplicitEulerSolver solver(*scene.body, scene.euler);
     SoftBodyState state = scene.body->RestState();
     double force = 0, assembly = 0, solve = 0;
@@ -54,6 +56,9 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method, bool jacobi = 
   }
 }
 BENCHMARK_CAPTURE(BM_SofaCantilever, large, FemMethod::kLarge)->Unit(benchmark::kMillisecond);
+// The same on one thread (the serial code).
+BENCHMARK_CAPTURE(BM_SofaCantilever, large_1thread, FemMethod::kLarge, false, 1)
+    ->Unit(benchmark::kMillisecond);
 // Same scene, CG with the Jacobi preconditioner (not SOFA's solver: converges further in the
 // same 25-iteration cap).
 BENCHMARK_CAPTURE(BM_SofaCantilever, large_jacobi, FemMethod::kLarge, true)

@@ -21,6 +21,15 @@ ImplicitEulerSolver::ImplicitEulerSolver(SoftBody& body, const ImplicitEulerOpti
                      "EulerImplicitSolver: rayleighMass = ", options.rayleigh_mass,
                      " and rayleighStiffness = ", options.rayleigh_stiffness, " must be >= 0");
   a_ = body.MakeMatrix();
+  // Threads for the CG path only: beside CHOLMOD's own BLAS threads a second pool
+  // oversubscribes the cores (seen: a 1500-step CHOLMOD test 500x slower).
+  if (options.linear_solver == LinearSolverKind::kCg) {
+    auto pool = std::make_unique<ThreadPool>(options.num_threads);
+    if (pool->size() > 1) {
+      pool_ = std::move(pool);
+      a_.PlanThreads(pool_->size());
+    }
+  }
   const int n = body.num_dofs();
   f_.resize(n);
   b_.resize(n);
@@ -44,9 +53,9 @@ StepReport ImplicitEulerSolver::Step(SoftBodyState& state) {
   const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
   const auto t0 = Clock::now();
   // a = h (h + ak) K (with the forces, in one element pass); kv = a v = h (h + ak) K v.
-  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_);
+  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_, pool_.get());
   const auto t1 = Clock::now();
-  a_.Multiply(state.v, kv_);
+  a_.Multiply(state.v, kv_, pool_.get());
   b_ = h * f_ - kv_ - (h * am) * body_.mass().cwiseProduct(state.v);
   body_.ProjectFixed(b_);
   body_.FinishSystem(1 + h * am, a_);
@@ -54,7 +63,7 @@ StepReport ImplicitEulerSolver::Step(SoftBodyState& state) {
   dv_.setZero();
   switch (options_.linear_solver) {
     case LinearSolverKind::kCg: {
-      const CgResult r = cg_.Solve(a_, options_.jacobi, b_, dv_, options_.cg);
+      const CgResult r = cg_.Solve(a_, options_.jacobi, b_, dv_, options_.cg, pool_.get());
       report.linear_iterations = r.iterations;
       report.linear_converged = r.converged;
       break;

@@ -69,8 +69,11 @@ CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditio
 }
 
 CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
-                                  Eigen::VectorXd& x, const CgOptions& options) {
-  Operator op = [&a](const Eigen::VectorXd& in, Eigen::VectorXd& out) { a.Multiply(in, out); };
+                                  Eigen::VectorXd& x, const CgOptions& options,
+                                  ThreadPool* pool) {
+  Operator op = [&a, pool](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
+    a.Multiply(in, out, pool);
+  };
   Operator pre;
   if (jacobi) {
     inv_diag_.resize(a.rows());

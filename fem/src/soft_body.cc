@@ -93,6 +93,28 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
   AddContactStiffness(k_factor, a);
 }
 
+void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
+                                        double k_factor, BlockSparseMatrix& a, ThreadPool* pool) {
+  if (pool == nullptr || pool->size() == 1) {
+    ComputeForceAndStiffness(x, f, k_factor, a);
+    return;
+  }
+  PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
+  PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
+  if (schedule_.num_threads() != pool->size())
+    schedule_ = fem_.MakeElementSchedule(pool->size());  // once per pool size (allocates)
+  double* fv = f.data();
+  double* av = a.values().data();
+  const int nf = static_cast<int>(f.size()), na = static_cast<int>(a.values().size());
+  pool->Run([&](int t) {
+    std::fill(fv + pool->Begin(nf, t), fv + pool->Begin(nf, t + 1), 0.0);
+    std::fill(av + pool->Begin(na, t), av + pool->Begin(na, t + 1), 0.0);
+  });
+  fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a, pool, &schedule_);
+  AddNodalForces(x, f);
+  AddContactStiffness(k_factor, a);
+}
+
 void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   double energy = data_.energy;
   if (gravity_enabled_) {

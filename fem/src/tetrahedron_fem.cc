@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "pliant/core/error.h"
+#include "pliant/fem/thread_pool.h"
 
 namespace pliant::fem {
 namespace {
@@ -50,6 +51,41 @@ inline void AddElementBlock(BlockSparseMatrix& m, int slot, const Mat3& k) {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) b[3 * r + c] += k(c, r);
   }
+}
+
+// K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g, passed as
+// sink.Block(4 a + b, K_ab) for a <= b.
+template <class Sink>
+inline void CorotationalBlocks(const TetElement& el, const Mat3& r, double scale, Sink& sink) {
+  const Grad g = Gradients(el);
+  Grad hh;
+  hh.noalias() = r * g;
+  const double vl = scale * el.volume * el.lambda, vm = scale * el.volume * el.mu;
+  for (int a = 0; a < 4; ++a) {
+    const Vec3 la = vl * hh.col(a), ma = vm * hh.col(a);
+    for (int b = a; b < 4; ++b) {
+      Mat3 k = la * hh.col(b).transpose() + hh.col(b) * ma.transpose();
+      k.diagonal().array() += vm * g.col(a).dot(g.col(b));
+      sink.Block(4 * a + b, k);
+    }
+  }
+}
+
+// Writes an element's forces and blocks straight into f and the matrix.
+struct DirectSink {
+  const TetElement& el;
+  double* fp;
+  const std::array<int, 16>* slot;
+  BlockSparseMatrix* matrix;
+  void Force(int a, const Vec3& v) { Vec3Map(fp + 3 * el.nodes[a]) += v; }
+  void ForceSub(int a, const Vec3& v) { Vec3Map(fp + 3 * el.nodes[a]) -= v; }
+  void Block(int ab, const Mat3& k) { AddElementBlock(*matrix, (*slot)[ab], k); }
+};
+
+inline void AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
+                                  const std::array<int, 16>& slot, BlockSparseMatrix& matrix) {
+  DirectSink sink{el, nullptr, &slot, &matrix};
+  CorotationalBlocks(el, r, scale, sink);
 }
 
 }  // namespace
@@ -168,6 +204,101 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
   }
 }
 
+namespace {
+// One element of the force pass (and of the corotational stiffness when kStiffness): updates
+// r (and stretch for polar/svd), adds its nodal forces to fp and its energy to energy.
+template <bool kStiffness, class Sink>
+inline bool ElementForceTo(const TetElement& el, FemMethod method, const double* xp, Mat3& r,
+                           Mat3& stretch, double scale, Sink& sink, double& energy) {
+    const ConstVec3Map x0(xp + 3 * el.nodes[0]);
+    Mat3 ds;
+    ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - x0;
+    ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - x0;
+    ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - x0;
+    const Mat3 F = ds * el.dm_inv;
+    const double det_f = F.determinant();
+    const bool inverted = !(det_f > 0);
+    switch (method) {
+      case FemMethod::kSmall:
+        break;  // r stays identity
+      case FemMethod::kLarge: {
+        Mat3 frame;
+        if (EdgeFrame(ds.col(0), ds.col(1), &frame))
+          r.noalias() = frame.transpose() * el.rest_frame;
+        break;
+      }
+      case FemMethod::kPolar:
+        // Warm start from the previous rotation (exact polar factor at convergence).
+        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotationWarm(F, r);
+        break;
+      case FemMethod::kSvd:
+        r = InvertibleRotation(F, nullptr);
+        break;
+    }
+    Mat3 rtf;
+    rtf.noalias() = r.transpose() * F;
+    Mat3 eps = 0.5 * (rtf + rtf.transpose());
+    if (method == FemMethod::kPolar || method == FemMethod::kSvd) stretch = eps;
+    eps.diagonal().array() -= 1.0;
+    const double tr = eps.trace();
+    energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * tr * tr);
+    Mat3 sigma = (2 * el.mu) * eps;
+    sigma.diagonal().array() += el.lambda * tr;
+    Mat3 h;
+    h.noalias() = (r * sigma) * el.dm_inv.transpose();
+    h *= -el.volume;
+    sink.Force(1, h.col(0));
+    sink.Force(2, h.col(1));
+    sink.Force(3, h.col(2));
+    sink.ForceSub(0, Vec3(h.col(0) + h.col(1) + h.col(2)));
+    if constexpr (kStiffness) CorotationalBlocks(el, r, scale, sink);
+    return inverted;
+}
+
+template <bool kStiffness>
+inline bool ElementForce(const TetElement& el, FemMethod method, const double* xp, Mat3& r,
+                         Mat3& stretch, double* fp, double scale, const std::array<int, 16>* slot,
+                         BlockSparseMatrix* matrix, double& energy) {
+  DirectSink sink{el, fp, slot, matrix};
+  return ElementForceTo<kStiffness>(el, method, xp, r, stretch, scale, sink, energy);
+}
+
+// For an element touching nodes that another thread's elements touch too: its contributions
+// to those nodes (and to blocks between two such nodes) are kept in `buffer` (12 force values,
+// then 9 per block 4 a + b), added afterwards in element order; the others go straight in.
+struct SplitSink {
+  const TetElement& el;
+  double* fp;
+  const std::array<int, 16>* slot;
+  BlockSparseMatrix* matrix;
+  unsigned shared;  // bit a: node a shared; bit 4 + ab: block ab shared
+  double* buffer;
+  void Force(int a, const Vec3& v) {
+    if (shared >> a & 1u) {
+      Vec3Map(buffer + 3 * a) = v;
+    } else {
+      Vec3Map(fp + 3 * el.nodes[a]) += v;
+    }
+  }
+  void ForceSub(int a, const Vec3& v) {  // node 0; the sign is applied when flushing
+    if (shared >> a & 1u) {
+      Vec3Map(buffer + 3 * a) = v;
+    } else {
+      Vec3Map(fp + 3 * el.nodes[a]) -= v;
+    }
+  }
+  void Block(int ab, const Mat3& k) {
+    if (shared >> (4 + ab) & 1u) {
+      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(buffer + 12 + 9 * ab) = k;
+    } else {
+      AddElementBlock(*matrix, (*slot)[ab], k);
+    }
+  }
+};
+constexpr int kSplitBuffer = 12 + 9 * 16;
+
+}  // namespace
+
 TetFemData TetrahedronFem::MakeData() const {
   TetFemData d;
   d.rotation.assign(elements_.size(), Mat3::Identity());
@@ -188,55 +319,112 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
   double energy = 0;
   const int ne = num_elements();
   for (int e = 0; e < ne; ++e) {
-    const TetElement& el = elements_[e];
-    const ConstVec3Map x0(xp + 3 * el.nodes[0]);
-    Mat3 ds;
-    ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - x0;
-    ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - x0;
-    ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - x0;
-    const Mat3 F = ds * el.dm_inv;
-    Mat3& r = data.rotation[e];
-    const double det_f = F.determinant();
-    const bool inverted = !(det_f > 0);
-    switch (method_) {
-      case FemMethod::kSmall:
-        break;  // r stays identity
-      case FemMethod::kLarge: {
-        Mat3 frame;
-        if (EdgeFrame(ds.col(0), ds.col(1), &frame))
-          r.noalias() = frame.transpose() * el.rest_frame;
-        break;
-      }
-      case FemMethod::kPolar:
-        // Warm start from the previous rotation (exact polar factor at convergence).
-        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotationWarm(F, r);
-        break;
-      case FemMethod::kSvd:
-        r = InvertibleRotation(F, nullptr);
-        break;
-    }
+    const bool inverted = ElementForce<kStiffness>(elements_[e], method_, xp, data.rotation[e],
+                                                   data.stretch[e], fp, scale,
+                                                   kStiffness ? slots + e : nullptr, matrix, energy);
     num_inverted += inverted;
     data.inverted[e] = inverted;
-    Mat3 rtf;
-    rtf.noalias() = r.transpose() * F;
-    Mat3 eps = 0.5 * (rtf + rtf.transpose());
-    if (method_ == FemMethod::kPolar || method_ == FemMethod::kSvd) data.stretch[e] = eps;
-    eps.diagonal().array() -= 1.0;
-    const double tr = eps.trace();
-    energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * tr * tr);
-    Mat3 sigma = (2 * el.mu) * eps;
-    sigma.diagonal().array() += el.lambda * tr;
-    Mat3 h;
-    h.noalias() = (r * sigma) * el.dm_inv.transpose();
-    h *= -el.volume;
-    Vec3Map(fp + 3 * el.nodes[1]) += h.col(0);
-    Vec3Map(fp + 3 * el.nodes[2]) += h.col(1);
-    Vec3Map(fp + 3 * el.nodes[3]) += h.col(2);
-    Vec3Map(fp + 3 * el.nodes[0]) -= h.col(0) + h.col(1) + h.col(2);
-    if constexpr (kStiffness) AddCorotationalBlocks(el, r, scale, slots[e], *matrix);
   }
   data.num_inverted = num_inverted;
   data.energy = energy;
+}
+
+template <bool kStiffness>
+void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& data,
+                                       Eigen::VectorXd& f, double scale,
+                                       const std::array<int, 16>* slots,
+                                       BlockSparseMatrix* matrix, ThreadPool& pool,
+                                       ElementSchedule& schedule) const {
+  PLIANT_ASSERT(x.size() == 3 * num_nodes_ && f.size() == 3 * num_nodes_);
+  PLIANT_ASSERT(data.rotation.size() == elements_.size());
+  PLIANT_ASSERT(schedule.num_threads() == pool.size());
+  const double* xp = x.data();
+  double* fp = f.data();
+  double* energy = schedule.energy.data();
+  // Each thread runs its element range in order. A node (block) touched by one range only
+  // receives its sums in the serial order; the shared ones are buffered and added below in
+  // element order, so the result is the serial one exactly.
+  pool.Run([&](int t) {
+    int inverted_count = 0;
+    for (int e = schedule.range[t]; e < schedule.range[t + 1]; ++e) {
+      const TetElement& el = elements_[e];
+      const int split = schedule.split_index[e];
+      double term = 0;
+      bool inverted;
+      if (split < 0) {
+        DirectSink sink{el, fp, kStiffness ? slots + e : nullptr, matrix};
+        inverted = ElementForceTo<kStiffness>(el, method_, xp, data.rotation[e], data.stretch[e],
+                                              scale, sink, term);
+      } else {
+        SplitSink sink{el,
+                       fp,
+                       kStiffness ? slots + e : nullptr,
+                       matrix,
+                       schedule.shared[split],
+                       schedule.buffer.data() + kSplitBuffer * static_cast<size_t>(split)};
+        inverted = ElementForceTo<kStiffness>(el, method_, xp, data.rotation[e], data.stretch[e],
+                                              scale, sink, term);
+      }
+      energy[e] = term;
+      inverted_count += inverted;
+      data.inverted[e] = inverted;
+    }
+    schedule.inverted[t] = inverted_count;
+  });
+  for (size_t i = 0; i < schedule.split.size(); ++i) {
+    const int e = schedule.split[i];
+    const TetElement& el = elements_[e];
+    const unsigned shared = schedule.shared[i];
+    const double* buf = schedule.buffer.data() + kSplitBuffer * i;
+    if (shared & 1u) Vec3Map(fp + 3 * el.nodes[0]) -= ConstVec3Map(buf);
+    for (int a = 1; a < 4; ++a)
+      if (shared >> a & 1u) Vec3Map(fp + 3 * el.nodes[a]) += ConstVec3Map(buf + 3 * a);
+    if constexpr (kStiffness) {
+      for (int ab = 0; ab < 16; ++ab) {
+        if (!(shared >> (4 + ab) & 1u)) continue;
+        const Mat3 k = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
+            buf + 12 + 9 * ab);
+        AddElementBlock(*matrix, slots[e][ab], k);
+      }
+    }
+  }
+  double total = 0;
+  int num_inverted = 0;
+  for (int e = 0; e < num_elements(); ++e) total += energy[e];
+  for (int t = 0; t < pool.size(); ++t) num_inverted += schedule.inverted[t];
+  data.num_inverted = num_inverted;
+  data.energy = total;
+}
+
+ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads) const {
+  PLIANT_ASSERT(num_threads >= 1);
+  ElementSchedule s;
+  const int ne = num_elements();
+  s.range.resize(num_threads + 1);
+  for (int t = 0; t <= num_threads; ++t)
+    s.range[t] = static_cast<int>(static_cast<long>(ne) * t / num_threads);
+  // Owner of each node: the only range touching it, or -2 when shared.
+  std::vector<int> owner(num_nodes_, -1);
+  for (int t = 0; t < num_threads; ++t)
+    for (int e = s.range[t]; e < s.range[t + 1]; ++e)
+      for (int n : elements_[e].nodes) owner[n] = (owner[n] == -1 || owner[n] == t) ? t : -2;
+  s.split_index.assign(ne, -1);
+  for (int e = 0; e < ne; ++e) {
+    unsigned shared = 0;
+    for (int a = 0; a < 4; ++a)
+      if (owner[elements_[e].nodes[a]] == -2) shared |= 1u << a;
+    if (shared == 0) continue;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a; b < 4; ++b)
+        if ((shared >> a & 1u) && (shared >> b & 1u)) shared |= 1u << (4 + 4 * a + b);
+    s.split_index[e] = static_cast<int>(s.split.size());
+    s.split.push_back(e);
+    s.shared.push_back(shared);
+  }
+  s.buffer.assign(kSplitBuffer * s.split.size(), 0.0);
+  s.energy.assign(ne, 0.0);
+  s.inverted.assign(num_threads, 0);
+  return s;
 }
 
 void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
@@ -250,6 +438,19 @@ void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& 
                                           BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
   ForceLoop<true>(x, data, f, scale, slots.data(), &matrix);
+}
+
+void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
+                                          Eigen::VectorXd& f, double scale,
+                                          std::span<const std::array<int, 16>> slots,
+                                          BlockSparseMatrix& matrix, ThreadPool* pool,
+                                          ElementSchedule* schedule) const {
+  if (pool == nullptr || pool->size() == 1 || schedule == nullptr) {
+    AddForceAndStiffness(x, data, f, scale, slots, matrix);
+    return;
+  }
+  PLIANT_ASSERT(slots.size() == elements_.size());
+  ForceLoopParallel<true>(x, data, f, scale, slots.data(), &matrix, *pool, *schedule);
 }
 
 std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
@@ -267,24 +468,6 @@ std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
     }
   }
   return slots;
-}
-
-void TetrahedronFem::AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
-                                           const std::array<int, 16>& slot,
-                                           BlockSparseMatrix& matrix) {
-  // K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g.
-  const Grad g = Gradients(el);
-  Grad hh;
-  hh.noalias() = r * g;
-  const double vl = scale * el.volume * el.lambda, vm = scale * el.volume * el.mu;
-  for (int a = 0; a < 4; ++a) {
-    const Vec3 la = vl * hh.col(a), ma = vm * hh.col(a);
-    for (int b = a; b < 4; ++b) {
-      Mat3 k = la * hh.col(b).transpose() + hh.col(b) * ma.transpose();
-      k.diagonal().array() += vm * g.col(a).dot(g.col(b));
-      AddElementBlock(matrix, slot[4 * a + b], k);
-    }
-  }
 }
 
 void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,

@@ -17,6 +17,8 @@
 
 namespace pliant::fem {
 
+class ThreadPool;
+
 class BlockSparseMatrix {
  public:
   BlockSparseMatrix() = default;
@@ -48,6 +50,12 @@ class BlockSparseMatrix {
   Eigen::VectorXd Diagonal() const;
   /// y = A x. Sizes 3N; y must not alias x.
   void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// Prepares Multiply(x, y, pool) for a pool of num_threads: block rows split in contiguous
+  /// ranges of equal block counts, each thread writing only its rows of y.
+  void PlanThreads(int num_threads);
+  /// y = A x on the pool's threads, equal to the serial product exactly (serial when pool is
+  /// null, has one thread, or PlanThreads was not called for its size).
+  void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y, ThreadPool* pool) const;
   /// Replaces the rows and columns of the given scalar dofs (3 node + axis) by those of the
   /// identity: the projection of a fixed (Dirichlet) constraint, P A P + (I - P).
   void ApplyFixedDofs(std::span<const int> dofs);
@@ -59,6 +67,10 @@ class BlockSparseMatrix {
   std::vector<int> row_start_, col_, diag_;
   std::vector<int> upper_col_start_, upper_col_slot_;  // slots (k, i), k < i, of column i
   std::vector<double> values_;
+  // PlanThreads: rows [row_split_[t], row_split_[t + 1]) per thread; split_k_[i] = first slot of
+  // row i whose column lies beyond its thread's range; prefix_*: per thread, the (row, slot
+  // range) of earlier rows with columns in its range.
+  std::vector<int> row_split_, split_k_, prefix_start_, prefix_row_, prefix_k_;
 };
 
 }  // namespace pliant::fem

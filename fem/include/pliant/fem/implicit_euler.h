@@ -8,10 +8,12 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/linear_solvers.h"
 #include "pliant/fem/soft_body.h"
+#include "pliant/fem/thread_pool.h"
 
 namespace pliant::fem {
 
@@ -29,6 +31,11 @@ struct ImplicitEulerOptions {
   CgOptions cg{25, 3.1622776601683795e-5, 1e-9};  ///< SOFA's iterations 25, tolerance 1e-9
   bool jacobi = false;                            ///< Jacobi preconditioner for kCg
   FactorPcgOptions factor_pcg;
+  /// Threads for the element pass and the matrix products (<= 0: hardware_concurrency()),
+  /// used with linear_solver kCg only (CHOLMOD's BLAS threads would be oversubscribed). 1
+  /// runs the serial code; every count gives the same result exactly (each sum is formed in
+  /// the serial order).
+  int num_threads = 0;
 };
 
 struct StepReport {
@@ -57,6 +64,7 @@ class ImplicitEulerSolver {
   ConjugateGradient cg_;
   CholmodSolver cholmod_;
   FactorPcgSolver factor_pcg_;
+  std::unique_ptr<ThreadPool> pool_;  // null for one thread
 };
 
 }  // namespace pliant::fem

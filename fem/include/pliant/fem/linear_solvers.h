@@ -40,9 +40,10 @@ class ConjugateGradient {
   /// Solves A x = b from the initial guess in x. `preconditioner` may be empty (plain CG).
   CgResult Solve(const Operator& a, const Operator& preconditioner, const Eigen::VectorXd& b,
                  Eigen::VectorXd& x, const CgOptions& options);
-  /// On an assembled matrix, optionally with the Jacobi preconditioner diag(A)^-1.
+  /// On an assembled matrix, optionally with the Jacobi preconditioner diag(A)^-1; the
+  /// products on `pool`'s threads when given (a.PlanThreads(pool->size()) done).
   CgResult Solve(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
-                 Eigen::VectorXd& x, const CgOptions& options);
+                 Eigen::VectorXd& x, const CgOptions& options, ThreadPool* pool = nullptr);
 
  private:
   Eigen::VectorXd r_, z_, p_, q_, inv_diag_;

@@ -16,6 +16,7 @@
 #include "pliant/fem/boundary_conditions.h"
 #include "pliant/fem/tet_mesh.h"
 #include "pliant/fem/tetrahedron_fem.h"
+#include "pliant/fem/thread_pool.h"
 
 namespace pliant::fem {
 
@@ -61,6 +62,10 @@ class SoftBody {
   /// ComputeForce and AssembleStiffness(k_factor, kCorotational, a) in one element pass.
   void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
                                 BlockSparseMatrix& a);
+  /// The same with the element pass (and the zeroing of f and a) on a pool's threads; pool
+  /// null or of one thread: the serial pass above. The same result exactly.
+  void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
+                                BlockSparseMatrix& a, ThreadPool* pool);
   /// Total potential energy (J) at the x of the last ComputeForce: elastic + contact
   /// (k d^2 / 2) - loads . x (gravity and point forces, dead loads). Its gradient is -f.
   /// Meaningless for method `large` (not conservative).
@@ -95,6 +100,7 @@ class SoftBody {
   int num_contacts_ = 0;
   BlockSparseMatrix pattern_;
   std::vector<std::array<int, 16>> slots_;
+  ElementSchedule schedule_;  // for the last pool size used (empty until then)
 };
 
 }  // namespace pliant::fem

@@ -38,6 +38,8 @@
 
 namespace pliant::fem {
 
+class ThreadPool;
+
 using Mat3 = Eigen::Matrix3d;
 
 enum class FemMethod { kSmall, kLarge, kPolar, kSvd };
@@ -76,6 +78,22 @@ struct TetFemData {
   double energy = 0;  ///< sum V (mu eps:eps + lambda/2 tr(eps)^2) at the last AddForce (J)
 };
 
+/// How a pool's threads share the element pass: thread t runs elements [range[t], range[t+1])
+/// in order. Nodes touched by one range only (and blocks with such a node) are written
+/// directly; the contributions of the `split` elements to nodes touched by several ranges (and
+/// to blocks between two such nodes) are buffered and added afterwards in element order. Every
+/// sum is then formed in the serial order: the result equals the one-thread result exactly.
+/// Also the workspace of the pass (buffers), so one schedule serves one pass at a time.
+struct ElementSchedule {
+  std::vector<int> range;        ///< num_threads + 1 element offsets
+  std::vector<int> split_index;  ///< #T: index into split, or -1
+  std::vector<int> split;        ///< elements touching a shared node, ascending
+  std::vector<unsigned> shared;  ///< per split element: bit a node a, bit 4 + 4a + b block ab
+  std::vector<double> buffer, energy;
+  std::vector<int> inverted;
+  int num_threads() const { return range.empty() ? 0 : static_cast<int>(range.size()) - 1; }
+};
+
 class TetrahedronFem {
  public:
   /// Validates the mesh (indices, non-degenerate positively oriented tetrahedra) and the
@@ -107,6 +125,13 @@ class TetrahedronFem {
   void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
                             double scale, std::span<const std::array<int, 16>> slots,
                             BlockSparseMatrix& matrix) const;
+  /// The same on a pool's threads with a schedule from MakeElementSchedule(pool->size())
+  /// (serial, as above, when pool is null or has one thread); the same result exactly.
+  void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
+                            double scale, std::span<const std::array<int, 16>> slots,
+                            BlockSparseMatrix& matrix, ThreadPool* pool,
+                            ElementSchedule* schedule) const;
+  ElementSchedule MakeElementSchedule(int num_threads) const;
 
   /// out += scale * K dx with the corotational tangent, matrix-free. No allocation.
   void AddStiffnessProduct(const TetFemData& data, double scale, const Eigen::VectorXd& dx,
@@ -119,8 +144,11 @@ class TetrahedronFem {
   template <bool kStiffness>
   void ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
                  const std::array<int, 16>* slots, BlockSparseMatrix* matrix) const;
-  static void AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
-                                    const std::array<int, 16>& slot, BlockSparseMatrix& matrix);
+  template <bool kStiffness>
+  void ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
+                         double scale, const std::array<int, 16>* slots,
+                         BlockSparseMatrix* matrix, ThreadPool& pool,
+                         ElementSchedule& schedule) const;
   int num_nodes_ = 0;
   FemMethod method_;
   Eigen::VectorXd rest_;
