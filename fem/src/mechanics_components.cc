@@ -191,6 +191,7 @@ void EulerImplicitSolver::Solve(const core::StepContext& context) {
     o.linear_solver = ToSolver(linearSolver.value());
     o.cg = CgOptions{iterations.value(), std::sqrt(tolerance.value()), threshold.value()};
     o.factor_pcg.refactor_iterations = refactorIterations.value();
+    o.num_threads = threads.value();
     solver_ = std::make_unique<ImplicitEulerSolver>(*body_, o);
     dt_ = context.dt;
   }

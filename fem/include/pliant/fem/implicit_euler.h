@@ -32,10 +32,11 @@ struct ImplicitEulerOptions {
   bool jacobi = false;                            ///< Jacobi preconditioner for kCg
   FactorPcgOptions factor_pcg;
   /// Threads for the element pass and the matrix products (<= 0: hardware_concurrency()),
-  /// used with linear_solver kCg only (CHOLMOD's BLAS threads would be oversubscribed). 1
-  /// runs the serial code; every count gives the same result exactly (each sum is formed in
-  /// the serial order).
-  int num_threads = 0;
+  /// used with linear_solver kCg only (CHOLMOD's BLAS threads would be oversubscribed). 1 (the
+  /// default) runs the serial code; every count gives the same result exactly (each sum is
+  /// formed in the serial order). Opt in only on an otherwise idle machine: the fork-joins of a
+  /// step wait for a free core, and under load two threads ran 6x slower than one.
+  int num_threads = 1;
 };
 
 struct StepReport {

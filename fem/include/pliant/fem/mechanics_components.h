@@ -194,6 +194,10 @@ class EulerImplicitSolver final : public SoftBodySolverComponent {
   PLIANT_FIELD(double, threshold, 1e-9, "", "CG: smallest accepted p^T A p", .min = 0.0);
   PLIANT_FIELD(int, refactorIterations, 8, "",
                "factor_pcg: refactorise once CG needs this many iterations", .min = 1.0);
+  PLIANT_FIELD(int, threads, 1, "",
+               "cg: threads for the element pass and the matrix products (0: one per core); "
+               "same result for any count; use > 1 only on an idle machine", .min = 0.0,
+               .max = 256.0);
   PLIANT_FIELD(int, linearIterations, 0, "", "Output: CG iterations of the last step",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, refactorizations, 0, "", "Output: CHOLMOD factorisations so far",
