@@ -20,19 +20,11 @@ void BM_SofaCantilever(benchmark::State& bench, FemMethod method, bool jacobi = 
     scene.euler.num_threads = threads;  // 0: hardware_concurrency
     ImplicitEulerSolver solver(*scene.body, scene.euler);
     SoftBodyState state = scene.body->RestState();
-    double force = 0, assembly = 0, solve = 0;
-    long iterations = 0;
     bench.ResumeTiming();
-    const double cpu0 = bench::ProcessCpuSeconds();
-    for (int step = 0; step < 1000; ++step) {
-      const StepReport r = solver.Step(state);
-      force += r.force_seconds;
-      assembly += r.assembly_seconds;
-      solve += r.solve_seconds;
-      iterations += r.linear_iterations;
-    }
-    const double cpu = bench::ProcessCpuSeconds() - cpu0;
+    const bench::EulerRun run = bench::RunEulerSteps(solver, state, 1000);
     bench.PauseTiming();
+    const double force = run.force, assembly = run.assembly, solve = run.solve, cpu = run.cpu;
+    const long iterations = run.linear_iterations;
     const Eigen::VectorXd u = state.x - scene.body->fem().rest_positions();
     double max_u = 0, mean_u = 0;
     for (int i = 0; i < scene.body->num_nodes(); ++i) {

@@ -22,19 +22,11 @@ void BM_SofaCylinder(benchmark::State& bench, LinearSolverKind kind) {
     scene.euler.linear_solver = kind;
     ImplicitEulerSolver solver(*scene.body, scene.euler);
     SoftBodyState state = scene.body->RestState();
-    double force = 0, assembly = 0, solve = 0;
-    long iterations = 0;
     bench.ResumeTiming();
-    const double cpu0 = bench::ProcessCpuSeconds();
-    for (int step = 0; step < 200; ++step) {
-      const StepReport r = solver.Step(state);
-      force += r.force_seconds;
-      assembly += r.assembly_seconds;
-      solve += r.solve_seconds;
-      iterations += r.linear_iterations;
-    }
-    const double cpu = bench::ProcessCpuSeconds() - cpu0;
+    const bench::EulerRun run = bench::RunEulerSteps(solver, state, 200);
     bench.PauseTiming();
+    const double force = run.force, assembly = run.assembly, solve = run.solve, cpu = run.cpu;
+    const long iterations = run.linear_iterations;
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
     const double total = force + assembly + solve;
     bench.counters["ms_per_step_cpu"] = 1e3 * cpu / 200;
