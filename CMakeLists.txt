@@ -31,7 +31,8 @@ if(PLIANT_BUILD_BENCHMARKS)
 endif()
 
 add_subdirectory(core)
-foreach(module fem inverse hand calibration plugins/render)
+# calibration draws through the render plugin (visibility, residual pictures): after it.
+foreach(module fem inverse hand plugins/render calibration)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

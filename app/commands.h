@@ -2,10 +2,15 @@
 // 0 success, 1 comparison over tolerance, 2 bad input (scene, flag, file), 3 simulation failure.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "pliant/core/snapshot.h"
+
+namespace CLI {
+class App;
+}
 
 namespace pliant::app {
 
@@ -59,5 +64,14 @@ struct ComponentsOptions {
   std::vector<std::string> plugins;  // extra plugins to load
 };
 int Components(const ComponentsOptions& options);
+
+/// A subcommand kept in its own file: Add*Command registers its options on `app`; main calls
+/// run() when cmd->parsed(). run() returns the exit code and may throw core::InputError.
+struct Subcommand {
+  CLI::App* cmd = nullptr;
+  std::function<int()> run;
+};
+Subcommand AddCalibrateCommand(CLI::App& app);  // app/calibrate_command.cc
+Subcommand AddSynthCommand(CLI::App& app);      // app/synth_command.cc
 
 }  // namespace pliant::app

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 
 #include <iostream>
+#include <vector>
 
 #include "commands.h"
 #include "pliant/core/error.h"
@@ -64,6 +65,14 @@ int main(int argc, char** argv) {
   comp_cmd->add_flag("--markdown", components.markdown, "The component reference page");
   comp_cmd->add_option("--plugin", components.plugins, "Also load this plugin (repeatable)");
 
+  std::vector<Subcommand> more;
+#ifdef PLIANT_APP_HAS_CALIBRATE
+  more.push_back(AddCalibrateCommand(app));
+#endif
+#ifdef PLIANT_APP_HAS_SYNTH
+  more.push_back(AddSynthCommand(app));
+#endif
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -79,6 +88,9 @@ int main(int argc, char** argv) {
     if (cmp_cmd->parsed()) return CompareState(compare);
     if (render_cmd->parsed()) return Render(render);
     if (comp_cmd->parsed()) return Components(components);
+    for (const Subcommand& sub : more) {
+      if (sub.cmd->parsed()) return sub.run();
+    }
   } catch (const pliant::core::InputError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

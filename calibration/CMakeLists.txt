@@ -1,0 +1,14 @@
+find_package(NLopt REQUIRED)
+# PCL is slow to compile: only src/clouds_pcl.cc includes its headers.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation
+  filters registration)
+file(GLOB calibration_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+pliant_add_module(NAME calibration SOURCES ${calibration_sources}
+  PUBLIC_DEPS pliant::fem pliant::render pliant::core Eigen3::Eigen
+  PRIVATE_DEPS NLopt::nlopt nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
+target_include_directories(pliant_calibration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(pliant_calibration PRIVATE ${PCL_DEFINITIONS})
+if(BUILD_TESTING)
+  pliant_add_module_tests(MODULE calibration)
+endif()
+pliant_add_module_benchmarks(MODULE calibration)

@@ -1,0 +1,69 @@
+// Point-cloud processing for calibration, on PCL (the only translation unit that includes PCL
+// headers is src/clouds_pcl.cc: they compile slowly).
+//
+//  - FilterCloud: crop to a box around the object, remove the support plane (RANSAC plane fit
+//    seeded by the manifest's plane as a prior), remove outliers (statistical outlier removal),
+//    optionally voxel-downsample.
+//  - AlignRigid: ICP of a cloud onto target points (e.g. samples of the rest mesh's visible
+//    surface), with a maximum correspondence distance, convergence criteria and a fitness
+//    check; recovers a misregistration of a few mm and degrees.
+//  - EstimateNoise: the depth-noise level seen in an aligned rest-frame cloud.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <optional>
+
+#include "pliant/calibration/recording.h"
+
+namespace pliant::calibration {
+
+struct CloudFilterOptions {
+  double crop_margin = 0.02;          ///< m added around the crop box on every side
+  double plane_distance = 0.002;      ///< m, RANSAC inlier distance of the support plane
+  double plane_prior_angle = 10.0;    ///< deg, largest angle between fitted and manifest normal
+  double plane_prior_offset = 0.01;   ///< m, largest distance between fitted and manifest plane
+  double plane_keep_above = 0.003;    ///< m: points closer than this to the plane are removed
+  int outlier_neighbours = 20;        ///< statistical outlier removal: k
+  double outlier_stddev = 2.0;        ///< ... and the multiple of the stddev of mean distances
+  double voxel = 0.0;                 ///< m, voxel-grid leaf size; 0: no downsampling
+};
+
+struct FilteredCloud {
+  Cloud points;                        ///< what is left: the object
+  int input_points = 0;
+  int cropped = 0;                     ///< removed by the crop box
+  int support_points = 0;              ///< removed as the support plane
+  int outliers = 0;                    ///< removed by the outlier filter
+  std::optional<Support> fitted_support;  ///< the RANSAC plane, if one was found near the prior
+};
+
+/// `region`: the object's expected bounding box (e.g. the rest mesh's, world frame).
+/// `support`: the manifest's plane (prior); none: no plane removal.
+FilteredCloud FilterCloud(const Cloud& cloud, const Eigen::AlignedBox3d& region,
+                          const std::optional<Support>& support,
+                          const CloudFilterOptions& options = {});
+
+struct IcpOptions {
+  double max_correspondence_distance = 0.01;  ///< m
+  int max_iterations = 100;
+  double transformation_epsilon = 1e-10;
+  double euclidean_fitness_epsilon = 1e-12;
+  double max_rms = 0.005;  ///< m: a final RMS distance above this is a failed alignment
+};
+
+struct IcpResult {
+  Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  ///< maps the cloud onto target
+  double rms = 0;       ///< m, RMS distance of the correspondences at the end
+  double inlier_fraction = 0;  ///< cloud points with a correspondence within the max distance
+  int iterations = 0;
+  bool converged = false;  ///< PCL converged and rms <= max_rms
+};
+
+IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& options = {});
+
+/// Robust standard deviation (m) of the distances from `cloud` (aligned) to the surface that
+/// `surface_samples` densely sample (median absolute deviation of signed point-to-plane
+/// distances, local planes fitted to the samples).
+double EstimateNoise(const Cloud& cloud, const Cloud& surface_samples);
+
+}  // namespace pliant::calibration
