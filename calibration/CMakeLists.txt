@@ -3,6 +3,9 @@ find_package(NLopt REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation
   filters registration)
 file(GLOB calibration_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+if(NOT calibration_sources)
+  return()  # module being written: nothing to build yet
+endif()
 pliant_add_module(NAME calibration SOURCES ${calibration_sources}
   PUBLIC_DEPS pliant::fem pliant::render pliant::core Eigen3::Eigen
   PRIVATE_DEPS NLopt::nlopt nlohmann_json::nlohmann_json ${PCL_LIBRARIES})

@@ -1,4 +1,7 @@
 file(GLOB inverse_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc")
+if(NOT inverse_sources)
+  return()  # module being written: nothing to build yet
+endif()
 pliant_add_module(NAME inverse SOURCES ${inverse_sources}
   PUBLIC_DEPS pliant::fem pliant::core Eigen3::Eigen
   PRIVATE_DEPS Threads::Threads)
