@@ -1,0 +1,112 @@
+// The simulation of a recording's loaded frames through the engine, with named scene fields as
+// the parameters being calibrated (docs/calibration.md).
+//
+// A template scene (calibration/data/press.xml by default) describes the physics: the FEM, the
+// load spread, the frictionless penalty table, the static solver. PressSimulation keeps one
+// core::Scene per loaded frame alive for the whole calibration, so each evaluation only sets
+// the fitted fields (Scene::SetField) and steps: the CalibrationSolver rebuilds its model,
+// keeps the CHOLMOD symbolic analysis and starts Newton from the previous equilibrium.
+//
+// Fitted parameters are written `path.field[:lower:upper[:log|lin]]`, e.g.
+// `object/fem.youngModulus:100:1e7:log`. Any int or double field of any component of the
+// template can be fitted; `log` (moduli, stiffnesses) searches log(value), `lin` the value.
+#pragma once
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pliant/calibration/recording.h"
+#include "pliant/core/error.h"
+#include "pliant/core/scene.h"
+
+namespace pliant::calibration {
+
+enum class ParameterScale { kLinear, kLog };
+
+struct FitParameter {
+  std::string path;  ///< "object/fem.youngModulus"
+  double lower = 0, upper = 1;
+  ParameterScale scale = ParameterScale::kLinear;
+
+  /// Unit-cube coordinate u in [0, 1] <-> value: lin v = lo + u (hi - lo); log ln v = ln lo +
+  /// u (ln hi - ln lo).
+  double FromUnit(double u) const;
+  double ToUnit(double value) const;
+  /// d(natural coordinate)/du: ln hi - ln lo for log (natural = ln v), hi - lo for lin (= v).
+  double NaturalPerUnit() const;
+};
+
+/// Parses `path.field[:lower:upper[:log|lin]]`. Without bounds, the known defaults:
+/// *.youngModulus 100..1e7 Pa log, *.poissonRatio 0..0.49 lin; other fields need bounds.
+/// Throws core::InputError at `where` (e.g. {"--fit"}) naming the spec.
+FitParameter ParseFitParameter(std::string_view spec, const core::SourceLocation& where);
+/// object/fem.youngModulus and object/fem.poissonRatio with the defaults above.
+std::vector<FitParameter> DefaultFitParameters();
+
+/// The default template (the text of calibration/data/press.xml, built in).
+std::string_view DefaultPressTemplate();
+
+/// The two bottom nodes that remove the in-plane rigid modes on a frictionless support: the
+/// node nearest the centroid of the nodes on the plane holds both in-plane axes, and the one
+/// farthest from it along the first in-plane axis holds the second axis (3 dofs in all:
+/// statically determinate, no reaction for loads along the normal).
+struct SupportAnchors {
+  int anchor = -1, spin = -1;
+  Eigen::Vector3d anchor_axes = Eigen::Vector3d::Zero();  ///< 1 for each world axis held
+  Eigen::Vector3d spin_axes = Eigen::Vector3d::Zero();
+};
+/// Throws core::InputError (at `where`) when the support is not close to a world axis plane
+/// or fewer than two nodes lie within `tolerance` (m) of it.
+SupportAnchors ChooseSupportAnchors(const fem::TetMesh& mesh, const Support& support,
+                                    double tolerance, const core::SourceLocation& where);
+
+struct FrameSimulation {
+  std::vector<Eigen::Vector3d> positions;  ///< #V equilibrium positions (m)
+  std::string status;                      ///< CalibrationSolver status
+  bool ok = false;
+  int newton_iterations = 0;
+};
+
+class PressSimulation {
+ public:
+  /// One scene per entry of `frames` (indices into recording.frames), from `template_xml`
+  /// (text; `template_name` names it in messages, relative paths resolve from `base_dir`).
+  /// Checks every fitted parameter against the scene: the field must exist, be int or double,
+  /// and its bounds must lie in the field's own range. Throws core::InputError.
+  PressSimulation(const Recording& recording, std::vector<int> frames,
+                  std::string_view template_xml, const std::string& template_name,
+                  const std::string& base_dir, std::vector<FitParameter> parameters);
+  ~PressSimulation();
+
+  /// Sets the fitted fields to `values` (physical units, one per parameter) in every scene.
+  void SetParameters(const Eigen::VectorXd& values);
+  /// Steps every frame's scene to equilibrium. Never throws for physics reasons.
+  std::vector<FrameSimulation> Simulate();
+
+  /// The fitted fields' values in the template (clamped into their bounds).
+  Eigen::VectorXd TemplateValues() const;
+  const std::vector<int>& frames() const { return frames_; }
+  const std::vector<FitParameter>& parameters() const { return parameters_; }
+  core::Scene& scene(int k) { return *scenes_[k]; }
+  const SupportAnchors& anchors() const { return anchors_; }
+
+ private:
+  std::vector<int> frames_;
+  std::vector<FitParameter> parameters_;
+  std::vector<std::unique_ptr<core::Scene>> scenes_;
+  SupportAnchors anchors_;
+  Eigen::VectorXd template_values_;
+};
+
+/// The template text with `path.field` attributes set to `values` (attributes added where the
+/// template leaves the default), e.g. for calibrated.xml. `fields` and `values` pair up. Uses
+/// the scene's element locations: `scene` must be loaded from `template_xml`.
+std::string RewriteSceneFields(std::string_view template_xml, const core::Scene& scene,
+                               const std::vector<std::string>& fields,
+                               const std::vector<std::string>& values);
+
+}  // namespace pliant::calibration

@@ -1,0 +1,67 @@
+#include "pliant/calibration/visibility.h"
+
+#include "pliant/render/camera.h"
+#include "pliant/render/renderer.h"
+#include "pliant/render/scene.h"
+
+namespace pliant::calibration {
+
+struct VisibilityRenderer::Impl {
+  render::Renderer renderer{render::RendererOptions{1}};
+  std::optional<render::Camera> camera;
+  std::vector<fem::Triangle> triangles;
+  render::Triangles tri;
+  render::VisibilityOptions options;
+};
+
+VisibilityRenderer::VisibilityRenderer(const CameraInfo& camera, const Eigen::Isometry3d& X_WC,
+                                       std::vector<fem::Triangle> triangles,
+                                       double depth_tolerance)
+    : impl_(std::make_unique<Impl>()) {
+  render::Intrinsics k;
+  k.fx = camera.fx;
+  k.fy = camera.fy;
+  k.cx = camera.cx;
+  k.cy = camera.cy;
+  k.width = camera.width;
+  k.height = camera.height;
+  impl_->camera.emplace(k, X_WC);
+  impl_->triangles = std::move(triangles);
+  impl_->tri.resize(static_cast<int>(impl_->triangles.size()), 3);
+  for (int f = 0; f < impl_->tri.rows(); ++f)
+    for (int c = 0; c < 3; ++c) impl_->tri(f, c) = impl_->triangles[f][c];
+  impl_->options.depth_tolerance = depth_tolerance;
+}
+
+VisibilityRenderer::~VisibilityRenderer() = default;
+
+std::vector<bool> VisibilityRenderer::Visible(const std::vector<Eigen::Vector3d>& x) {
+  render::Vertices v(static_cast<int>(x.size()), 3);
+  for (int i = 0; i < v.rows(); ++i) v.row(i) = x[i].transpose();
+  render::Scene scene;
+  scene.surfaces.emplace_back(std::move(v), impl_->tri);
+  const render::Visibility vis =
+      impl_->renderer.RenderVisibility(scene, *impl_->camera, 0, impl_->options);
+  std::vector<bool> used(x.size(), false);
+  for (const auto& t : impl_->triangles)
+    for (int i : t) used[i] = true;
+  std::vector<bool> out(x.size(), false);
+  for (std::size_t i = 0; i < x.size(); ++i) out[i] = used[i] && vis.vertices[i];
+  return out;
+}
+
+std::vector<bool> VisibleWithoutCamera(const std::vector<Eigen::Vector3d>& x,
+                                       const std::vector<fem::Triangle>& triangles,
+                                       const std::optional<Support>& support, double clearance) {
+  std::vector<bool> out(x.size(), false);
+  for (const auto& t : triangles)
+    for (int i : t) out[i] = true;
+  if (support) {
+    const Eigen::Vector3d n = support->normal.normalized();
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (out[i] && n.dot(x[i] - support->point) <= clearance) out[i] = false;
+  }
+  return out;
+}
+
+}  // namespace pliant::calibration
