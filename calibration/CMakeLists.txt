@@ -12,6 +12,6 @@ pliant_add_module(NAME calibration SOURCES ${calibration_sources}
 target_include_directories(pliant_calibration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pliant_calibration PRIVATE ${PCL_DEFINITIONS})
 if(BUILD_TESTING)
-  pliant_add_module_tests(MODULE calibration)
+  pliant_add_module_tests(MODULE calibration LIBS nlohmann_json::nlohmann_json)
 endif()
 pliant_add_module_benchmarks(MODULE calibration)
