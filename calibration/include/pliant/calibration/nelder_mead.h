@@ -1,0 +1,65 @@
+// Bounded Nelder-Mead [Nelder & Mead 1965] from several starting simplexes, on NLopt's
+// LN_NELDERMEAD (which handles the bounds by projection), in the unit cube [0, 1]^n of the
+// fitted parameters' scaled coordinates (press_simulation.h: log for moduli). As the paper
+// (Ficuciello et al. 2018, Sec. II-A, Fig. 3), several starts guard against a local minimum;
+// the best result over the starts wins.
+//
+// The trace: NLopt does not expose its simplex, so it is reconstructed from the objective
+// calls of each start: after every call past the first n + 1, the simplex is taken as the n + 1
+// best distinct points evaluated so far in that start (exact for the accepted reflections,
+// expansions and contractions; after a shrink it keeps older points that the real simplex has
+// replaced, so its worst value may lag). Each row gives the best, intermediate (median) and
+// worst value of that simplex, the paper's Fig. 3.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <vector>
+
+namespace pliant::calibration {
+
+struct NelderMeadOptions {
+  int starts = 3;                 ///< starting simplexes (Latin-hypercube spread centres)
+  double initial_step = 0.15;     ///< initial simplex edge, unit-cube units
+  double xtol_abs = 1e-4;         ///< stop when a step moves every coordinate less (unit cube)
+  double ftol_rel = 1e-7;         ///< or when the value changes by less than this fraction
+  int max_evaluations = 200;      ///< per start
+};
+
+struct SimplexTraceRow {
+  int start = 0;
+  int iteration = 0;   ///< objective call index within the start, from n + 1
+  int evaluation = 0;  ///< objective call index over all starts
+  double best = 0, intermediate = 0, worst = 0;
+  Eigen::VectorXd best_u;  ///< unit-cube point of the best vertex
+};
+
+struct StartResult {
+  Eigen::VectorXd u0;  ///< centre of the starting simplex
+  Eigen::VectorXd u;   ///< where it ended
+  double value = 0;
+  int evaluations = 0;
+  int nlopt_result = 0;  ///< nlopt::result code
+};
+
+struct NelderMeadResult {
+  Eigen::VectorXd u;  ///< best point over all starts
+  double value = 0;
+  int evaluations = 0;  ///< objective calls over all starts
+  std::vector<StartResult> starts;
+  std::vector<SimplexTraceRow> trace;
+};
+
+/// The starting centres: start s, coordinate i at ((s + i) mod K + 0.5) / K (K = starts), a
+/// Latin hypercube, so the starts differ in every coordinate.
+std::vector<Eigen::VectorXd> StartingPoints(int dimension, int starts);
+
+/// Minimises f over [0, 1]^dimension. `f` must be deterministic and finite where it can be
+/// (non-finite values are treated as +huge). `on_evaluation` (may be empty) is called after
+/// each objective call with (start, evaluation, value, best so far).
+NelderMeadResult MinimizeNelderMead(
+    const std::function<double(const Eigen::VectorXd&)>& f, int dimension,
+    const NelderMeadOptions& options,
+    const std::function<void(int, int, double, double)>& on_evaluation = {});
+
+}  // namespace pliant::calibration

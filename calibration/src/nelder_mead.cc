@@ -1,0 +1,110 @@
+#include "pliant/calibration/nelder_mead.h"
+
+#include <algorithm>
+#include <cmath>
+#include <nlopt.hpp>
+
+#include "pliant/core/error.h"
+
+namespace pliant::calibration {
+
+std::vector<Eigen::VectorXd> StartingPoints(int dimension, int starts) {
+  std::vector<Eigen::VectorXd> out;
+  for (int s = 0; s < starts; ++s) {
+    Eigen::VectorXd u(dimension);
+    for (int i = 0; i < dimension; ++i) u[i] = ((s + i) % starts + 0.5) / starts;
+    out.push_back(u);
+  }
+  return out;
+}
+
+namespace {
+
+struct Context {
+  const std::function<double(const Eigen::VectorXd&)>* f;
+  const std::function<void(int, int, double, double)>* on_evaluation;
+  NelderMeadResult* result;
+  int start = 0;
+  int calls = 0;  // within the start
+  double best = HUGE_VAL;
+  std::vector<std::pair<double, Eigen::VectorXd>> simplex;  // best n + 1 distinct points
+};
+
+double Objective(unsigned n, const double* x, double* grad, void* data) {
+  (void)grad;
+  auto& c = *static_cast<Context*>(data);
+  const Eigen::VectorXd u = Eigen::Map<const Eigen::VectorXd>(x, n);
+  double v = (*c.f)(u);
+  if (!std::isfinite(v)) v = 1e300;
+  ++c.calls;
+  ++c.result->evaluations;
+  c.best = std::min(c.best, v);
+  bool distinct = true;
+  for (const auto& [value, p] : c.simplex)
+    if ((p - u).norm() == 0) distinct = false;
+  if (distinct) {
+    c.simplex.emplace_back(v, u);
+    std::sort(c.simplex.begin(), c.simplex.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (c.simplex.size() > n + 1) c.simplex.pop_back();
+  }
+  if (c.simplex.size() == n + 1) {
+    SimplexTraceRow row;
+    row.start = c.start;
+    row.iteration = c.calls;
+    row.evaluation = c.result->evaluations;
+    row.best = c.simplex.front().first;
+    row.worst = c.simplex.back().first;
+    row.intermediate = c.simplex[c.simplex.size() / 2].first;
+    row.best_u = c.simplex.front().second;
+    c.result->trace.push_back(row);
+  }
+  if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, v, c.best);
+  return v;
+}
+
+}  // namespace
+
+NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::VectorXd&)>& f,
+                                    int dimension, const NelderMeadOptions& options,
+                                    const std::function<void(int, int, double, double)>& on_evaluation) {
+  PLIANT_ASSERT(dimension >= 1 && options.starts >= 1);
+  NelderMeadResult result;
+  result.value = HUGE_VAL;
+  const auto centres = StartingPoints(dimension, options.starts);
+  for (int s = 0; s < options.starts; ++s) {
+    nlopt::opt opt(nlopt::LN_NELDERMEAD, static_cast<unsigned>(dimension));
+    opt.set_lower_bounds(std::vector<double>(dimension, 0.0));
+    opt.set_upper_bounds(std::vector<double>(dimension, 1.0));
+    opt.set_xtol_abs(options.xtol_abs);
+    opt.set_ftol_rel(options.ftol_rel);
+    opt.set_maxeval(options.max_evaluations);
+    // The initial simplex: the centre and one step along each axis (inwards near a bound).
+    std::vector<double> step(dimension, options.initial_step);
+    std::vector<double> x(centres[s].data(), centres[s].data() + dimension);
+    for (int i = 0; i < dimension; ++i)
+      if (x[i] + step[i] > 1.0) step[i] = -step[i];
+    opt.set_initial_step(step);
+    Context c{&f, &on_evaluation, &result, s};
+    opt.set_min_objective(Objective, &c);
+    StartResult sr;
+    sr.u0 = centres[s];
+    double value = HUGE_VAL;
+    try {
+      sr.nlopt_result = static_cast<int>(opt.optimize(x, value));
+    } catch (const std::exception&) {  // roundoff-limited or forced stop: keep the best point
+      sr.nlopt_result = -4;
+    }
+    sr.u = Eigen::Map<Eigen::VectorXd>(x.data(), dimension);
+    sr.value = value;
+    sr.evaluations = c.calls;
+    if (value < result.value) {
+      result.value = value;
+      result.u = sr.u;
+    }
+    result.starts.push_back(sr);
+  }
+  return result;
+}
+
+}  // namespace pliant::calibration

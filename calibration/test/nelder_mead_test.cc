@@ -1,0 +1,92 @@
+// The multi-start bounded Nelder-Mead on functions with known minima, and its trace.
+#include "pliant/calibration/nelder_mead.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace pliant::calibration {
+namespace {
+
+TEST(NelderMead, FindsTheMinimumOfAnIllConditionedQuadratic) {
+  const Eigen::Vector2d target(0.3, 0.7);
+  Eigen::Matrix2d a;
+  a << 50, 9, 9, 2;  // condition number ~ 500, correlated coordinates
+  auto f = [&](const Eigen::VectorXd& u) {
+    const Eigen::Vector2d d = u - target;
+    return d.dot(a * d) + 1.0;
+  };
+  NelderMeadOptions o;
+  o.xtol_abs = 1e-8;
+  o.ftol_rel = 1e-15;
+  o.max_evaluations = 1000;
+  const NelderMeadResult r = MinimizeNelderMead(f, 2, o);
+  ASSERT_EQ(r.starts.size(), 3u);
+  for (const auto& s : r.starts) EXPECT_LT((s.u - target).norm(), 1e-5);
+  EXPECT_NEAR(r.value, 1.0, 1e-9);
+  int total = 0;
+  for (const auto& s : r.starts) total += s.evaluations;
+  EXPECT_EQ(total, r.evaluations);
+  // Trace: per start, best <= intermediate <= worst, and best never increases.
+  for (std::size_t k = 0; k < r.trace.size(); ++k) {
+    const auto& row = r.trace[k];
+    EXPECT_LE(row.best, row.intermediate);
+    EXPECT_LE(row.intermediate, row.worst);
+    if (k > 0 && r.trace[k - 1].start == row.start) {
+      EXPECT_LE(row.best, r.trace[k - 1].best);
+      EXPECT_LE(row.worst, r.trace[k - 1].worst);
+    }
+    EXPECT_NEAR(f(row.best_u), row.best, 1e-15);
+  }
+  EXPECT_LT(r.trace.back().worst - r.trace.back().best, 1e-8);
+}
+
+TEST(NelderMead, RespectsTheBoundsWhenTheMinimumIsOutside) {
+  // Unconstrained minimum at (1.4, -0.2): the bounded one is the corner (1, 0).
+  auto f = [](const Eigen::VectorXd& u) {
+    return std::pow(u[0] - 1.4, 2) + std::pow(u[1] + 0.2, 2);
+  };
+  NelderMeadOptions o;
+  o.xtol_abs = 1e-9;
+  o.ftol_rel = 1e-15;
+  o.max_evaluations = 2000;
+  const NelderMeadResult r = MinimizeNelderMead(f, 2, o);
+  EXPECT_NEAR(r.u[0], 1.0, 1e-6);
+  EXPECT_NEAR(r.u[1], 0.0, 1e-6);
+  for (const auto& row : r.trace) {
+    EXPECT_GE(row.best_u.minCoeff(), 0.0);
+    EXPECT_LE(row.best_u.maxCoeff(), 1.0);
+  }
+}
+
+TEST(NelderMead, SeveralStartsEscapeALocalMinimum) {
+  // Two wells in 1-D: a shallow one at 0.15 and the global one at 0.8. A start in the left
+  // well ends there; the best over the three starts is the global minimum.
+  auto f = [](const Eigen::VectorXd& u) {
+    const double x = u[0];
+    return std::min(std::pow((x - 0.15) / 0.1, 2) + 0.5, std::pow((x - 0.8) / 0.1, 2));
+  };
+  NelderMeadOptions o;
+  o.initial_step = 0.05;
+  o.xtol_abs = 1e-9;
+  const NelderMeadResult r = MinimizeNelderMead(f, 1, o);
+  EXPECT_NEAR(r.starts[0].u[0], 0.15, 1e-4);  // start at 1/6: the local well
+  EXPECT_NEAR(r.u[0], 0.8, 1e-4);
+  EXPECT_NEAR(r.value, 0.0, 1e-8);
+}
+
+TEST(NelderMead, StartingPointsAreALatinHypercube) {
+  const auto p = StartingPoints(2, 3);
+  ASSERT_EQ(p.size(), 3u);
+  for (int i = 0; i < 2; ++i) {
+    std::vector<double> c;
+    for (const auto& u : p) c.push_back(u[i]);
+    std::sort(c.begin(), c.end());
+    EXPECT_NEAR(c[0], 1.0 / 6, 1e-15);
+    EXPECT_NEAR(c[1], 0.5, 1e-15);
+    EXPECT_NEAR(c[2], 5.0 / 6, 1e-15);
+  }
+}
+
+}  // namespace
+}  // namespace pliant::calibration
