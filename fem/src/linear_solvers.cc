@@ -202,6 +202,28 @@ void CholmodSolver::Solve(const Eigen::VectorXd& b, Eigen::VectorXd& x) {
   std::copy_n(static_cast<const double*>(m.x->x), b.size(), x.data());
 }
 
+void CholmodSolver::SolveMany(const Eigen::MatrixXd& b, Eigen::MatrixXd& x) {
+  Impl& m = *impl_;
+  PLIANT_ASSERT(m.factor_valid, "CholmodSolver::SolveMany without a factor");
+  PLIANT_ASSERT(b.rows() == static_cast<Eigen::Index>(m.matrix->nrow));
+  x.resize(b.rows(), b.cols());
+  if (b.cols() == 0) return;
+  cholmod_dense rhs;
+  rhs.nrow = b.rows();
+  rhs.ncol = b.cols();
+  rhs.nzmax = b.size();
+  rhs.d = b.rows();  // Eigen's default storage is column-major, as CHOLMOD's
+  rhs.x = const_cast<double*>(b.data());
+  rhs.z = nullptr;
+  rhs.xtype = CHOLMOD_REAL;
+  rhs.dtype = CHOLMOD_DOUBLE;
+  cholmod_solve2(CHOLMOD_A, m.factor, &rhs, nullptr, &m.x, nullptr, &m.y, &m.e, &m.common);
+  const double* out = static_cast<const double*>(m.x->x);
+  const Eigen::Index ld = static_cast<Eigen::Index>(m.x->d);
+  for (Eigen::Index c = 0; c < b.cols(); ++c)
+    std::copy_n(out + c * ld, b.rows(), x.col(c).data());
+}
+
 // ---------------------------------------------------------------------------------------------
 
 FactorPcgResult FactorPcgSolver::Solve(const BlockSparseMatrix& a, const Eigen::VectorXd& b,

@@ -63,6 +63,10 @@ class CholmodSolver {
   bool Factorize(const BlockSparseMatrix& a);
   /// x = A^-1 b with the last factor.
   void Solve(const Eigen::VectorXd& b, Eigen::VectorXd& x);
+  /// X = A^-1 B for the k columns of B (n x k) with the last factor, in one CHOLMOD call (the
+  /// supernodal triangular solves run on all columns at once, BLAS-3). For the compliance
+  /// W = H A^-1 H^T of a few constraint rows (pliant::inverse). Allocates when k grows.
+  void SolveMany(const Eigen::MatrixXd& b, Eigen::MatrixXd& x);
 
   bool analyzed() const;
   bool has_factor() const;

@@ -1,0 +1,254 @@
+// Scene components of the inverse problem [Ficuciello et al. 2018, Sec. III], names after
+// SOFA's SoftRobots.Inverse (ForcePointActuator, PositionEffector, QPInverseProblemSolver):
+//
+//   <ForcePointActuator name="thumb" index="12" maxForce="3" maxDisplacement="0.01"/>
+//   <PositionEffector name="goal" indices="40 41" target="@../trajectory.position"/>
+//   <InverseFemSolver name="fem" topology="@grid" state="@dof" forceField="@elastic" mass="@mass"
+//                     constraints="@base" actuators="@thumb" effectors="@goal"/>
+//   <QPInverseSolver name="qp" model="@fem"/>
+//
+// The work is split in two solvers so that each may run in its own sub-loop of a
+// MultiRateAnimationLoop (the paper's FEM loop at a low rate, the QP loop at 600 Hz):
+//
+//  - InverseFemSolver (the FEM loop, quasi-static): takes the newest actuator forces lambda
+//    published by the QP, solves the equilibrium with them (Newton, the fem module's
+//    StaticNewtonSolver, point forces lambda d at the contacts), measures the linearisation
+//    error |h_e(x_new) - (W_ea lambda + delta_e^free)| of the QP's prediction, then factorises
+//    the tangent K(x_new) and publishes W_aa, W_ea, delta^free (compliance.h) through a
+//    core::LatestValue.
+//  - QPInverseSolver (the QP loop): on the newest W and delta^free and the current targets,
+//    solves the QP of inverse_qp.h (engineer A's active-set QpSolver, warm-started) and
+//    publishes lambda and its prediction. The actuators' outputs (force, displacement) and the
+//    effectors' error are written here.
+//
+// In one loop (DefaultAnimationLoop, or both in one sub-loop) put InverseFemSolver first: a
+// step then applies the previous step's lambda and solves the QP for the next, so the state at
+// the end of step k is the equilibrium under lambda_{k-1}. Repeated steps on a fixed target
+// are Newton-like iterations on the nonlinear inverse problem.
+//
+// Quasi-static only: the body has no rigid-body modes (hold it with FixedConstraint, e.g. its
+// base in the palm or on the table), else K is singular and the FEM solver reports
+// `factorization_failed`.
+// Threads: with the QP loop in its own thread, the two solvers exchange data only through their
+// LatestValue mailboxes; the fields each writes are written by its own thread (monitor the QP's
+// fields from the QP's sub-loop).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pliant/core/component.h"
+#include "pliant/core/latest_value.h"
+#include "pliant/fem/mechanics_components.h"
+#include "pliant/inverse/compliance.h"
+#include "pliant/inverse/constraint_rows.h"
+#include "pliant/inverse/inverse_qp.h"
+#include "pliant/inverse/qp.h"
+#include "pliant/inverse/trajectory.h"
+
+namespace pliant::inverse {
+
+using core::FieldKind;
+
+/// A fingertip: a force lambda (N) along a direction at a point of the object's surface.
+class ForcePointActuator final : public core::Component {
+ public:
+  PLIANT_FIELD(int, index, -1, "", "Contact vertex (node index); or give triangle instead");
+  PLIANT_FIELD(std::vector<int>, triangle, {}, "",
+               "Contact triangle (3 node indices), the point given by barycentric; instead of "
+               "index");
+  PLIANT_FIELD(Vec3, barycentric, (Vec3(1.0 / 3, 1.0 / 3, 1.0 / 3)), "",
+               "Barycentric coordinates of the contact point in triangle (each >= 0, sum 1)");
+  PLIANT_FIELD(Vec3, direction, Vec3::Zero(), "",
+               "Direction of the force (normalised); not set: minus the outward surface normal "
+               "at the contact (rest shape), so that lambda > 0 pushes into the object");
+  PLIANT_FIELD(double, minForce, 0.0, "N", "Lower force bound (0: the fingertip only pushes)");
+  PLIANT_FIELD(double, maxForce, 1e30, "N", "Upper force bound (1e30: none)");
+  PLIANT_FIELD(double, minDisplacement, -1e30, "m",
+               "Lower bound of the stroke: displacement of the contact point along direction "
+               "from its rest position (-1e30: none)");
+  PLIANT_FIELD(double, maxDisplacement, 1e30, "m", "Upper bound of the stroke (1e30: none)");
+  PLIANT_FIELD(double, maxForceVariation, 0.0, "N",
+               "Largest change of the force per QP step (0: no limit)", .min = 0.0);
+  PLIANT_FIELD(double, maxDisplacementVariation, 0.0, "m",
+               "Largest change of the stroke per QP step (0: no limit)", .min = 0.0);
+  PLIANT_FIELD(double, force, 0.0, "N", "Output: lambda, the force of the last QP solve",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, displacement, 0.0, "m",
+               "Output: the stroke W_aa lambda + delta_a^free - h_a(rest) predicted by the QP",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(Vec3, appliedDirection, Vec3::Zero(), "",
+               "Output: the unit force direction used (after init)", .kind = FieldKind::kOutput);
+
+  void Init() override;
+  ActuatorLimits Limits() const;
+};
+
+/// Control points of the object that should reach target positions.
+class PositionEffector final : public core::Component {
+ public:
+  PLIANT_FIELD(std::vector<int>, indices, {}, "", "Effector vertices (node indices)",
+               .required = true);
+  PLIANT_FIELD(std::vector<Vec3>, target, {}, "m",
+               "Target position of each effector vertex (one per index); link e.g. a "
+               "TargetTrajectory's position", .required = true);
+  PLIANT_FIELD(Vec3, weight, Vec3(1, 1, 1), "",
+               "Weight of each world axis x y z in the objective; 0: the axis is not controlled",
+               .min = 0.0);
+  PLIANT_FIELD(std::vector<Vec3>, position, {}, "m",
+               "Output: positions of the effector vertices at the last FEM equilibrium",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(std::vector<Vec3>, error, {}, "m",
+               "Output: position - target on the controlled axes (QP loop)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, errorNorm, 0.0, "m", "Output: largest |error| over the vertices",
+               .kind = FieldKind::kOutput);
+
+  void Init() override;
+};
+
+/// Waypoints linearly interpolated in time (trajectory.h), from the scene or a CSV file.
+class TargetTrajectory final : public core::Component {
+ public:
+  PLIANT_FIELD(std::vector<double>, times, {}, "s", "Waypoint times, increasing");
+  PLIANT_FIELD(std::vector<Vec3>, waypoints, {}, "m",
+               "The points of every waypoint, time-major: points per waypoint x times values");
+  PLIANT_FIELD(int, points, 1, "", "Points per waypoint (e.g. one per effector vertex)",
+               .min = 1.0);
+  PLIANT_FIELD(std::string, filename, "", "",
+               "CSV file 't, x0, y0, z0, x1, ...' per line (relative to the scene file's "
+               "folder), instead of times and waypoints");
+  PLIANT_FIELD(std::vector<Vec3>, position, {}, "m",
+               "Output: the target at the end of the current step (a plain field: anything may "
+               "set it between steps)", .kind = FieldKind::kOutput);
+
+  void Init() override;
+  void Reinit() override { Init(); }
+  void Reset() override;
+  void OnBeginStep(const core::StepContext& context) override;
+  const Waypoints& waypoints_data() const { return waypoints_; }
+
+ private:
+  Waypoints waypoints_;
+};
+
+/// What the QP loop hands to the FEM loop.
+struct InverseCommand {
+  Eigen::VectorXd lambda;      ///< na (N)
+  Eigen::VectorXd prediction;  ///< ne, W_ea lambda + delta_e^free (m), empty: none
+  std::uint64_t fem_step = 0;  ///< the compliance it was computed on
+};
+
+/// The FEM loop of the inverse problem (see the top of the file).
+class InverseFemSolver final : public fem::SoftBodySolverComponent {
+ public:
+  PLIANT_LINK_LIST(ForcePointActuator, actuators, "The actuators (fingertips)", .required = true);
+  PLIANT_LINK_LIST(PositionEffector, effectors, "The effectors (controlled points)",
+                   .required = true);
+  PLIANT_FIELD(int, maxIterations, 30, "", "Newton iteration cap of the forward solve",
+               .min = 1.0);
+  PLIANT_FIELD(double, forceTolerance, 1e-10, "",
+               "Newton: converged when |f| <= this * max(|f_ext|, |f0|)", .min = 0.0,
+               .min_open = true);
+  PLIANT_FIELD(double, displacementTolerance, 1e-10, "",
+               "Newton: and |dx|_inf <= this * bounding-box diagonal", .min = 0.0,
+               .min_open = true);
+  PLIANT_FIELD(fem::TangentOption, tangent, fem::TangentOption::exact, "",
+               "Tangent of Newton and of the compliance: exact or corotational");
+  PLIANT_FIELD(std::string, status, "", "",
+               "Output: the forward solve's Newton status (converged, max_iterations, ...), or "
+               "factorization_failed when K is not positive definite",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, newtonIterations, 0, "", "Output: Newton iterations of the last solve",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, linearizationError, 0.0, "m",
+               "Output: largest distance between an effector vertex after the forward solve and "
+               "the QP's linear prediction for the applied lambda (controlled axes)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, factorSeconds, 0.0, "s",
+               "Output: forces, tangent assembly and CHOLMOD factorisation of the last update",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, complianceSeconds, 0.0, "s",
+               "Output: the compliance solves and W of the last update",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, newtonSeconds, 0.0, "s", "Output: the forward Newton solve",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, updates, 0, "", "Output: compliance updates published",
+               .kind = FieldKind::kOutput);
+
+  void BwdInit() override;
+  void Reset() override;
+  void Solve(const core::StepContext& context) override;
+
+  // For the QP loop (constant after init).
+  const ConstraintRows& actuator_rows() const { return actuator_rows_; }
+  const ConstraintRows& effector_rows() const { return effector_rows_; }
+  const Eigen::VectorXd& actuator_rest() const { return actuator_rest_; }
+  /// Row r of effector_rows() is axis row_axis()[r] of vertex row_point()[r] of effector
+  /// row_effector()[r].
+  const std::vector<int>& row_effector() const { return row_effector_; }
+  const std::vector<int>& row_point() const { return row_point_; }
+  const std::vector<int>& row_axis() const { return row_axis_; }
+  /// The mailboxes between the two loops.
+  core::LatestValue<ComplianceBlocks>& compliance() { return compliance_; }
+  core::LatestValue<InverseCommand>& command() { return command_; }
+
+ private:
+  ConstraintRows actuator_rows_, effector_rows_;
+  Eigen::VectorXd actuator_rest_;
+  std::vector<int> row_effector_, row_point_, row_axis_;
+  std::vector<fem::PointForce> base_loads_;
+  std::unique_ptr<fem::StaticNewtonSolver> newton_;
+  std::unique_ptr<QuasiStaticLinearization> linearization_;
+  core::LatestValue<ComplianceBlocks> compliance_;
+  core::LatestValue<InverseCommand> command_;
+  std::uint64_t command_seen_ = 0;
+  InverseCommand applied_;
+  ComplianceBlocks blocks_;
+};
+
+/// The QP loop of the inverse problem (see the top of the file and inverse_qp.h).
+class QPInverseSolver final : public core::Component, public core::Solver {
+ public:
+  PLIANT_LINK(InverseFemSolver, model, "The FEM loop whose compliance this QP uses",
+              .required = true);
+  PLIANT_FIELD(double, epsilon, 0.0, "",
+               "Weight of the actuation energy 1/2 lambda^T W_aa lambda against the effector "
+               "error (0: none)", .min = 0.0);
+  PLIANT_FIELD(int, maxIterations, 200, "", "QP working-set changes cap", .min = 1.0);
+  PLIANT_FIELD(std::string, status, "", "",
+               "Output: optimal, infeasible_relaxed, unbounded, max_iterations, invalid_problem "
+               "(QpStatusName), or waiting (no compliance published yet)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, qpIterations, 0, "", "Output: iterations of the last QP",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, qpSeconds, 0.0, "s", "Output: time of the last QP solve",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, residual, 0.0, "m",
+               "Output: predicted remaining effector error sqrt(sum q_i (W_ea lambda + "
+               "delta_e^free - p_des)_i^2)", .kind = FieldKind::kOutput);
+  PLIANT_FIELD(std::vector<double>, lambda, {}, "N", "Output: the actuator forces, in link order",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(std::vector<double>, delta, {}, "m",
+               "Output: the actuator strokes predicted by eq. 5, in link order",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, solves, 0, "", "Output: QP solves so far", .kind = FieldKind::kOutput);
+
+  void BwdInit() override;
+  void Reset() override;
+  void Solve(const core::StepContext& context) override;
+
+ private:
+  void Prepare();
+  bool prepared_ = false;
+  ComplianceBlocks blocks_;
+  std::uint64_t seen_ = 0;
+  QpSolver qp_;
+  InverseQpInput input_;
+  Eigen::VectorXd lambda_prev_, stroke_prev_;
+  bool have_previous_ = false;
+};
+
+}  // namespace pliant::inverse

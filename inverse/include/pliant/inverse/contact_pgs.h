@@ -1,0 +1,45 @@
+// A Lagrangian contact solver on the constraint-space model delta = W lambda + delta_free
+// (compliance.h): projected Gauss-Seidel for the box-constrained linear complementarity problem
+// [Jourdan, Alart & Jean 1998; Duriez et al., "Realistic haptic rendering of interacting
+// deformable objects in virtual environments", IEEE TVCG 2006]. For each row i,
+//
+//   lo_i <= lambda_i <= hi_i,   and   delta_i >= 0 if lambda_i = lo_i,
+//                                     delta_i <= 0 if lambda_i = hi_i,
+//                                     delta_i  = 0 in between,
+//
+// so a unilateral contact (lo = 0, hi = +inf, delta = the gap, m) pushes only while touching,
+// and a fingertip that would have to pull loses contact (lambda = 0, gap > 0). Rows are swept
+// in index order (deterministic):  lambda_i <- clamp(lambda_i - delta_i / W_ii, lo_i, hi_i).
+// Converges for W symmetric positive definite (a Gauss-Seidel sweep on a convex QP). Never
+// throws: a zero diagonal keeps its lambda_i at its bound and is reported in `degenerate_rows`.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace pliant::inverse {
+
+struct PgsOptions {
+  int max_iterations = 1000;  ///< sweeps
+  double tolerance = 1e-12;   ///< on the complementarity residual, relative to |delta_free|_inf
+};
+
+struct PgsResult {
+  Eigen::VectorXd lambda;  ///< forces (N)
+  Eigen::VectorXd delta;   ///< W lambda + delta_free (m)
+  int iterations = 0;
+  double residual = 0;     ///< largest complementarity violation (m), see ComplementarityResidual
+  bool converged = false;
+  int degenerate_rows = 0;
+};
+
+/// Solves from the initial guess `lambda0` (clamped to the bounds; empty: zero).
+PgsResult SolveContactPgs(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
+                          const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
+                          const Eigen::VectorXd& lambda0, const PgsOptions& options = {});
+
+/// The largest violation of the conditions above, as a distance (m): for each row, |delta_i|
+/// where lambda_i is strictly inside, max(0, -delta_i) at lo, max(0, delta_i) at hi.
+double ComplementarityResidual(const Eigen::VectorXd& lambda, const Eigen::VectorXd& delta,
+                               const Eigen::VectorXd& lo, const Eigen::VectorXd& hi);
+
+}  // namespace pliant::inverse

@@ -1,0 +1,86 @@
+#include "pliant/inverse/compliance.h"
+
+#include <chrono>
+
+#include "pliant/core/error.h"
+
+namespace pliant::inverse {
+namespace {
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
+void ComputeComplianceBlocks(fem::CholmodSolver& factor, const std::vector<int>& fixed_dofs,
+                             const ConstraintRows& actuators, const ConstraintRows& effectors,
+                             double scale, Eigen::MatrixXd& y, Eigen::MatrixXd& w_aa,
+                             Eigen::MatrixXd& w_ea) {
+  const int na = actuators.size();
+  const int ne = effectors.size();
+  w_aa.resize(na, na);
+  w_ea.resize(ne, na);
+  if (na == 0) return;
+  // The right-hand sides H_a^T (3N x na, at most 9 non-zeros per column), fixed dofs zeroed.
+  PLIANT_ASSERT(y.rows() > 0, "ComputeComplianceBlocks: size y to 3N x na first");
+  Eigen::MatrixXd ht = actuators.TransposeDense(static_cast<int>(y.rows()));
+  for (int d : fixed_dofs) ht.row(d).setZero();
+  factor.SolveMany(ht, y);
+  if (scale != 1.0) y *= scale;
+  // W = H Y: each row of H touches at most 9 entries of Y's columns.
+  for (int i = 0; i < na; ++i) {
+    const ConstraintRow& r = actuators.rows[i];
+    for (int j = 0; j < na; ++j) {
+      double s = 0;
+      for (size_t k = 0; k < r.nodes.size(); ++k)
+        s += r.weights[k] * r.direction.dot(y.col(j).segment<3>(3 * r.nodes[k]));
+      w_aa(i, j) = s;
+    }
+  }
+  for (int i = 0; i < ne; ++i) {
+    const ConstraintRow& r = effectors.rows[i];
+    for (int j = 0; j < na; ++j) {
+      double s = 0;
+      for (size_t k = 0; k < r.nodes.size(); ++k)
+        s += r.weights[k] * r.direction.dot(y.col(j).segment<3>(3 * r.nodes[k]));
+      w_ea(i, j) = s;
+    }
+  }
+}
+
+QuasiStaticLinearization::QuasiStaticLinearization(fem::SoftBody& body, fem::TangentKind tangent)
+    : body_(body), tangent_(tangent), k_(body.MakeMatrix()) {
+  cholmod_.Analyze(k_);
+  f_.resize(body.num_dofs());
+}
+
+bool QuasiStaticLinearization::Update(const Eigen::VectorXd& x, const ConstraintRows& actuators,
+                                      const ConstraintRows& effectors,
+                                      const Eigen::VectorXd& lambda, ComplianceBlocks* out) {
+  const auto start = std::chrono::steady_clock::now();
+  out->valid = false;
+  body_.ComputeForce(x, f_);
+  body_.AssembleStiffness(1.0, tangent_, k_);
+  body_.FinishSystem(0.0, k_);
+  const bool ok = cholmod_.Factorize(k_);
+  timings_.factor_seconds = SecondsSince(start);
+  if (!ok) return false;
+  const auto solve_start = std::chrono::steady_clock::now();
+  // The residual without the actuators: f(x) carries H_a^T lambda, remove it.
+  actuators.AddTransposeTimes(-lambda, f_);
+  body_.ProjectFixed(f_);
+  cholmod_.Solve(f_, dx_);
+  x_free_ = x + dx_;
+  y_.resize(body_.num_dofs(), actuators.size());
+  ComputeComplianceBlocks(cholmod_, body_.fixed_dofs(), actuators, effectors, 1.0, y_, out->w_aa,
+                          out->w_ea);
+  out->actuator_free = actuators.Evaluate(x_free_);
+  out->effector_free = effectors.Evaluate(x_free_);
+  out->actuator_now = actuators.Evaluate(x);
+  out->effector_now = effectors.Evaluate(x);
+  out->lambda = lambda;
+  out->valid = true;
+  timings_.compliance_seconds = SecondsSince(solve_start);
+  return true;
+}
+
+}  // namespace pliant::inverse

@@ -1,0 +1,378 @@
+#include "pliant/inverse/components.h"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+
+#include "pliant/core/registry.h"
+#include "pliant/fem/mesh_topology.h"
+
+namespace pliant::inverse {
+namespace {
+
+double Bound(double v) { return v >= 1e30 ? kInf : (v <= -1e30 ? -kInf : v); }
+double Step(double v) { return v > 0 ? v : kInf; }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+void ForcePointActuator::Init() {
+  PLIANT_CHECK_INPUT(minForce.value() <= maxForce.value(), maxForce.location().empty()
+                         ? minForce.location() : maxForce.location(),
+                     Describe(), ": minForce = ", minForce.value(), " > maxForce = ",
+                     maxForce.value());
+  PLIANT_CHECK_INPUT(minDisplacement.value() <= maxDisplacement.value(),
+                     maxDisplacement.location().empty() ? minDisplacement.location()
+                                                        : maxDisplacement.location(),
+                     Describe(), ": minDisplacement = ", minDisplacement.value(),
+                     " > maxDisplacement = ", maxDisplacement.value());
+  PLIANT_CHECK_INPUT(!direction.is_set() || direction.value().norm() > 0, direction.location(),
+                     Describe(), ": direction is zero (give a non-zero vector, or leave it unset "
+                     "for the inward surface normal)");
+  const bool has_triangle = !triangle.value().empty();
+  PLIANT_CHECK_INPUT(!(has_triangle && index.is_set()), triangle.location(), Describe(),
+                     ": give either index or triangle, not both");
+  PLIANT_CHECK_INPUT(has_triangle || index.value() >= 0, index.is_set() ? index.location()
+                                                                       : location(),
+                     Describe(), ": index = ", index.value(),
+                     " (set index to a vertex, or triangle and barycentric)");
+  if (has_triangle) {
+    PLIANT_CHECK_INPUT(triangle.value().size() == 3, triangle.location(), Describe(),
+                       ": triangle has ", triangle.value().size(), " indices, expected 3");
+    const Vec3& b = barycentric.value();
+    PLIANT_CHECK_INPUT(b.minCoeff() >= 0 && std::abs(b.sum() - 1) <= 1e-9,
+                       barycentric.is_set() ? barycentric.location() : location(), Describe(),
+                       ": barycentric = ", b.transpose(),
+                       " must be >= 0 and sum to 1 (a point inside the triangle)");
+  }
+}
+
+ActuatorLimits ForcePointActuator::Limits() const {
+  ActuatorLimits l;
+  l.min_force = Bound(minForce.value());
+  l.max_force = Bound(maxForce.value());
+  l.min_displacement = Bound(minDisplacement.value());
+  l.max_displacement = Bound(maxDisplacement.value());
+  l.max_force_step = Step(maxForceVariation.value());
+  l.max_displacement_step = Step(maxDisplacementVariation.value());
+  return l;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void PositionEffector::Init() {
+  PLIANT_CHECK_INPUT(!indices.value().empty(), indices.location(), Describe(),
+                     ": indices is empty");
+  PLIANT_CHECK_INPUT(weight.value().maxCoeff() > 0, weight.location(), Describe(),
+                     ": weight = ", weight.value().transpose(),
+                     " controls no axis (at least one must be > 0)");
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void TargetTrajectory::Init() {
+  const std::string who = Describe();
+  if (!filename.value().empty()) {
+    PLIANT_CHECK_INPUT(times.value().empty() && waypoints.value().empty(), filename.location(),
+                       who, ": give filename or times and waypoints, not both");
+    std::filesystem::path path(filename.value());
+    if (path.is_relative() && !location().file.empty())
+      path = std::filesystem::path(location().file).parent_path() / path;
+    PLIANT_CHECK_INPUT(std::filesystem::is_regular_file(path), filename.location(), who,
+                       ": filename: cannot read '", path.string(), "'");
+    waypoints_ = ReadWaypointsCsv(path.string());
+  } else {
+    const auto& t = times.value();
+    const auto& p = waypoints.value();
+    const size_t k = static_cast<size_t>(points.value());
+    PLIANT_CHECK_INPUT(!t.empty(), times.is_set() ? times.location() : location(), who,
+                       ": no waypoint (set times and waypoints, or filename)");
+    PLIANT_CHECK_INPUT(p.size() == k * t.size(),
+                       waypoints.is_set() ? waypoints.location() : location(), who,
+                       ": waypoints has ", p.size(), " points, expected points x times = ", k,
+                       " x ", t.size(), " = ", k * t.size());
+    waypoints_ = {};
+    for (size_t j = 0; j < t.size(); ++j) {
+      waypoints_.times.push_back(t[j]);
+      waypoints_.points.emplace_back(p.begin() + j * k, p.begin() + (j + 1) * k);
+    }
+    CheckWaypoints(waypoints_, times.location(), who);
+  }
+  position.set(Interpolate(waypoints_, 0.0));
+}
+
+void TargetTrajectory::Reset() { position.set(Interpolate(waypoints_, 0.0)); }
+
+void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
+  // The target of this step is where the object should be at its end.
+  position.set(Interpolate(waypoints_, context.time + context.dt));
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void InverseFemSolver::BwdInit() {
+  fem::SoftBodySolverComponent::BwdInit();
+  const std::string who = Describe();
+  const fem::TetMesh& mesh = topology->mesh();
+  const int n = body_->num_nodes();
+  const fem::BoundarySurface boundary = fem::ExtractBoundary(mesh);
+  actuator_rows_ = {};
+  for (ForcePointActuator* a : actuators) {
+    const std::string aw = a->Describe();
+    ConstraintRow row;
+    Vec3 normal;
+    if (!a->triangle.value().empty()) {
+      const auto& t = a->triangle.value();
+      for (int i : t)
+        PLIANT_CHECK_INPUT(i >= 0 && i < n, a->triangle.location(), aw, ": triangle vertex ", i,
+                           " out of range [0, ", n, ") of ", topology->Describe());
+      const fem::Triangle tri{t[0], t[1], t[2]};
+      normal = OutwardTriangleNormal(mesh.points, boundary.triangles, tri);
+      PLIANT_CHECK_INPUT(a->direction.is_set() || normal.norm() > 0, a->triangle.location(), aw,
+                         ": triangle ", t[0], " ", t[1], " ", t[2],
+                         " is not a boundary triangle, so it has no outward normal (set "
+                         "direction)");
+      row = TriangleRow(tri, a->barycentric.value(),
+                        a->direction.is_set() ? a->direction.value() : Vec3(-normal));
+    } else {
+      const int i = a->index.value();
+      PLIANT_CHECK_INPUT(i < n, a->index.location(), aw, ": index ", i, " out of range [0, ", n,
+                         ") of ", topology->Describe());
+      normal = OutwardVertexNormal(mesh.points, boundary.triangles, i);
+      PLIANT_CHECK_INPUT(a->direction.is_set() || normal.norm() > 0, a->index.location(), aw,
+                         ": vertex ", i,
+                         " is not on the boundary surface, so it has no outward normal (set "
+                         "direction)");
+      row = VertexRow(i, a->direction.is_set() ? a->direction.value() : Vec3(-normal));
+    }
+    a->appliedDirection.set(row.direction);
+    actuator_rows_.rows.push_back(std::move(row));
+  }
+  effector_rows_ = {};
+  row_effector_.clear();
+  row_point_.clear();
+  row_axis_.clear();
+  for (size_t e = 0; e < effectors.size(); ++e) {
+    PositionEffector* eff = effectors[e];
+    const auto& idx = eff->indices.value();
+    PLIANT_CHECK_INPUT(eff->target.value().size() == idx.size(),
+                       eff->target.is_set() ? eff->target.location() : eff->location(),
+                       eff->Describe(), ": target has ", eff->target.value().size(),
+                       " points for ", idx.size(), " indices (one per index)");
+    for (size_t j = 0; j < idx.size(); ++j) {
+      PLIANT_CHECK_INPUT(idx[j] >= 0 && idx[j] < n, eff->indices.location(), eff->Describe(),
+                         ": index ", idx[j], " out of range [0, ", n, ") of ",
+                         topology->Describe());
+      for (int axis = 0; axis < 3; ++axis) {
+        if (!(eff->weight.value()[axis] > 0)) continue;
+        effector_rows_.rows.push_back(VertexRow(idx[j], Vec3::Unit(axis)));
+        row_effector_.push_back(static_cast<int>(e));
+        row_point_.push_back(static_cast<int>(j));
+        row_axis_.push_back(axis);
+      }
+    }
+    eff->position.set(std::vector<Vec3>(idx.size(), Vec3::Zero()));
+    eff->error.set(std::vector<Vec3>(idx.size(), Vec3::Zero()));
+  }
+  Eigen::VectorXd rest(3 * n);
+  for (int i = 0; i < n; ++i) rest.segment<3>(3 * i) = mesh.points[i];
+  actuator_rest_ = actuator_rows_.Evaluate(rest);
+  base_loads_ = body_->point_forces();
+
+  fem::StaticNewtonOptions o;
+  o.max_iterations = maxIterations.value();
+  o.force_tolerance = forceTolerance.value();
+  o.displacement_tolerance = displacementTolerance.value();
+  o.tangent = tangent.value() == fem::TangentOption::exact ? fem::TangentKind::kExact
+                                                           : fem::TangentKind::kCorotational;
+  o.linear_solver = fem::LinearSolverKind::kCholmod;
+  newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
+  linearization_ = std::make_unique<QuasiStaticLinearization>(*body_, o.tangent);
+  Reset();
+}
+
+void InverseFemSolver::Reset() {
+  const int na = actuator_rows_.size();
+  applied_ = InverseCommand{Eigen::VectorXd::Zero(na), {}, 0};
+  command_.Publish(applied_);
+  command_seen_ = command_.version();
+  ComplianceBlocks none;
+  compliance_.Publish(none);
+  updates.set(0);
+  linearizationError.set(0.0);
+}
+
+void InverseFemSolver::Solve(const core::StepContext& context) {
+  (void)context;
+  command_.FetchIfNewer(&applied_, &command_seen_);
+  // Forward: the equilibrium under the base loads and the newest actuator forces.
+  std::vector<fem::PointForce> loads = base_loads_;
+  for (int i = 0; i < actuator_rows_.size(); ++i)
+    actuator_rows_.rows[i].AppendForces(applied_.lambda[i], loads);
+  body_->SetPointForces(std::move(loads));
+  CopyStateIn();
+  const fem::NewtonReport r = newton_->Solve(sim_);
+  sim_.v.setZero();
+  CopyStateOut();
+  newtonSeconds.set(r.seconds);
+  newtonIterations.set(r.iterations);
+  status.set(std::string(fem::NewtonStatusName(r.status)));
+  if (r.status == fem::NewtonStatus::kLinearSolverFailed ||
+      r.status == fem::NewtonStatus::kDiverged) {
+    SetInvalid(std::string("forward Newton solve: ") +
+               std::string(fem::NewtonStatusName(r.status)));
+    return;
+  }
+  // Effector positions, and the linearisation error of the prediction made for this lambda.
+  const Eigen::VectorXd h_e = effector_rows_.Evaluate(sim_.x);
+  for (PositionEffector* e : effectors) {
+    auto& p = e->position.edit();
+    for (size_t j = 0; j < p.size(); ++j)
+      p[j] = sim_.x.segment<3>(3 * e->indices.value()[j]);
+  }
+  if (applied_.prediction.size() == h_e.size() && h_e.size() > 0) {
+    // Per vertex: the distance over its controlled axes.
+    double worst = 0, acc = 0;
+    for (int r2 = 0; r2 < h_e.size(); ++r2) {
+      const bool first = r2 == 0 || row_point_[r2] != row_point_[r2 - 1] ||
+                         row_effector_[r2] != row_effector_[r2 - 1];
+      if (first) acc = 0;
+      acc += std::pow(h_e[r2] - applied_.prediction[r2], 2);
+      worst = std::max(worst, std::sqrt(acc));
+    }
+    linearizationError.set(worst);
+  }
+  // Linearise at the new equilibrium and publish.
+  const bool ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
+                                         &blocks_);
+  factorSeconds.set(linearization_->timings().factor_seconds);
+  complianceSeconds.set(linearization_->timings().compliance_seconds);
+  if (!ok) {
+    status.set("factorization_failed");
+    SetInvalid("the tangent stiffness is not positive definite (is the body held?)");
+    return;
+  }
+  blocks_.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
+  compliance_.Publish(blocks_);
+  updates.set(updates.value() + 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+
+void QPInverseSolver::BwdInit() {
+  // The model's rows may be built after this (BwdInit runs children first): only what the
+  // actuators give here; the row data is copied at the first solve (Prepare).
+  const size_t na = model->actuators.size();
+  input_.limits.clear();
+  for (ForcePointActuator* a : model->actuators) input_.limits.push_back(a->Limits());
+  lambda.set(std::vector<double>(na, 0.0));
+  delta.set(std::vector<double>(na, 0.0));
+  Reset();
+}
+
+void QPInverseSolver::Prepare() {
+  const InverseFemSolver& fem = *model.get();
+  input_.actuator_rest = fem.actuator_rest();
+  const int ne = fem.effector_rows().size();
+  input_.targets.resize(ne);
+  input_.weights.resize(ne);
+  for (int r = 0; r < ne; ++r) {
+    const PositionEffector* e = fem.effectors[fem.row_effector()[r]];
+    input_.weights[r] = e->weight.value()[fem.row_axis()[r]];
+  }
+  prepared_ = true;
+}
+
+void QPInverseSolver::Reset() {
+  blocks_ = {};
+  seen_ = 0;
+  have_previous_ = false;
+  qp_.ResetWarmStart();
+  status.set("waiting");
+  solves.set(0);
+}
+
+void QPInverseSolver::Solve(const core::StepContext& context) {
+  (void)context;
+  InverseFemSolver& fem = *model.get();
+  fem.compliance().FetchIfNewer(&blocks_, &seen_);
+  if (!blocks_.valid) {
+    status.set("waiting");
+    return;
+  }
+  if (!prepared_) Prepare();
+  const int na = fem.actuator_rows().size();
+  const int ne = fem.effector_rows().size();
+  // The newest targets (fields: a trajectory, a draggable goal, the API).
+  for (int r = 0; r < ne; ++r) {
+    const PositionEffector* e = fem.effectors[fem.row_effector()[r]];
+    const auto& t = e->target.value();
+    const size_t j = static_cast<size_t>(fem.row_point()[r]);
+    input_.targets[r] = j < t.size() ? t[j][fem.row_axis()[r]] : blocks_.effector_now[r];
+  }
+  input_.blocks = &blocks_;
+  input_.epsilon = epsilon.value();
+  if (have_previous_) {
+    input_.lambda_prev = lambda_prev_;
+    input_.stroke_prev = stroke_prev_;
+  } else {
+    input_.lambda_prev = blocks_.lambda;
+    input_.stroke_prev = blocks_.actuator_now - input_.actuator_rest;
+  }
+  const QpProblem problem = BuildInverseQp(input_);
+  QpOptions options;
+  options.max_iterations = maxIterations.value();
+  const QpResult result = qp_.Solve(problem, options);
+  status.set(std::string(QpStatusName(result.status)));
+  qpIterations.set(result.iterations);
+  qpSeconds.set(result.seconds);
+  solves.set(solves.value() + 1);
+  if (result.status == QpStatus::kInvalidProblem || result.x.size() != na ||
+      !result.x.allFinite()) {
+    return;  // keep the previous forces; the status says why
+  }
+  const InversePrediction pred = Predict(input_, result.x);
+  lambda_prev_ = result.x;
+  stroke_prev_ = pred.strokes;
+  have_previous_ = true;
+  residual.set(pred.residual);
+  lambda.set(std::vector<double>(result.x.data(), result.x.data() + na));
+  delta.set(std::vector<double>(pred.strokes.data(), pred.strokes.data() + na));
+  for (int i = 0; i < na; ++i) {
+    fem.actuators[i]->force.set(result.x[i]);
+    fem.actuators[i]->displacement.set(pred.strokes[i]);
+  }
+  // Remaining error at the last equilibrium, per effector vertex.
+  for (PositionEffector* e : fem.effectors) {
+    auto& err = e->error.edit();
+    std::fill(err.begin(), err.end(), Vec3::Zero());
+  }
+  for (int r = 0; r < ne; ++r) {
+    PositionEffector* e = fem.effectors[fem.row_effector()[r]];
+    e->error.edit()[fem.row_point()[r]][fem.row_axis()[r]] =
+        blocks_.effector_now[r] - input_.targets[r];
+  }
+  for (PositionEffector* e : fem.effectors) {
+    double worst = 0;
+    for (const Vec3& v : e->error.value()) worst = std::max(worst, v.norm());
+    e->errorNorm.set(worst);
+  }
+  fem.command().Publish(InverseCommand{result.x, pred.effectors, blocks_.fem_step});
+}
+
+PLIANT_REGISTER_COMPONENT(ForcePointActuator, "Inverse",
+                          "A fingertip force along a direction at a surface point, with force "
+                          "and stroke limits (SoftRobots.Inverse's ForcePointActuator)");
+PLIANT_REGISTER_COMPONENT(PositionEffector, "Inverse",
+                          "Object vertices that should reach target positions");
+PLIANT_REGISTER_COMPONENT(TargetTrajectory, "Inverse",
+                          "Waypoints interpolated linearly in time (inline or CSV)");
+PLIANT_REGISTER_COMPONENT(InverseFemSolver, "Solver",
+                          "FEM loop of the inverse problem: forward static solve under the QP's "
+                          "forces, tangent factorisation, compliance W and free motion");
+PLIANT_REGISTER_COMPONENT(QPInverseSolver, "Solver",
+                          "QP loop of the inverse problem: actuator forces that bring the "
+                          "effectors to their targets within force and stroke limits");
+
+}  // namespace pliant::inverse
