@@ -1,0 +1,119 @@
+// Calibration of material parameters from a recording (Ficuciello et al., "FEM-based
+// Deformation Control for Dexterous Manipulation of 3D Soft Objects", IROS 2018, Sec. II-A):
+//
+//  1. each frame's cloud is filtered (clouds.h: crop to the rest mesh's box + margin, support
+//     plane removed with the manifest's plane as prior, statistical outliers removed);
+//  2. the rest-frame cloud is aligned by ICP onto points sampled on the part of the rest
+//     surface the camera sees (one rigid transform T for the recording, applied to every frame;
+//     without a rest frame, the first loaded frame is used and a warning says so); the depth
+//     noise sigma is estimated from the aligned rest cloud;
+//  3. every loaded frame with a cloud is simulated through the engine (press_simulation.h);
+//  4. visibility per frame and evaluation from the camera moved by T (visibility.h);
+//  5. the error e of eq. (4) (residuals.h), averaged over the frames, is minimised by bounded
+//     Nelder-Mead from several starts over the fitted fields' unit-cube coordinates
+//     (nelder_mead.h);
+//  6. uncertainty: H, the finite-difference Hessian of e at the optimum in natural coordinates
+//     (ln p for log-scaled parameters, p for linear ones). With e a mean of N squared residuals
+//     of noise sigma, N e / (2 sigma^2) is the negative log-likelihood, so
+//         Cov = sigma^2 / N (H / 2)^-1,    N = sum over frames of n_XV,
+//     a lower bound (the residuals are not independent and the model is not exact). A
+//     parameter is flagged not identifiable when H is not positive definite along it, its
+//     1-sigma interval exceeds half its range, or its relative sigma exceeds 50 %.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pliant/calibration/clouds.h"
+#include "pliant/calibration/nelder_mead.h"
+#include "pliant/calibration/press_simulation.h"
+#include "pliant/calibration/recording.h"
+#include "pliant/calibration/residuals.h"
+
+namespace pliant::calibration {
+
+struct CalibrationOptions {
+  /// Template scene text; empty: the built-in calibration/data/press.xml.
+  std::string template_xml;
+  std::string template_name = "press.xml";  ///< for messages
+  std::string template_dir = ".";           ///< relative paths in the template resolve here
+  std::vector<FitParameter> fit;            ///< empty: DefaultFitParameters()
+  double alpha = 1.0;                       ///< weight of the cloud-to-model term of eq. (4)
+  NelderMeadOptions optimizer;
+  CloudFilterOptions filter;
+  IcpOptions icp;
+  bool align = true;                 ///< false: trust the recording's registration
+  int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)
+  double visibility_tolerance = 2e-3;  ///< m (renderer.h depth_tolerance)
+  double hessian_step = 0.01;        ///< unit-cube step of the finite-difference Hessian
+  std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
+  std::function<void(int, int, double, double)> on_evaluation;  ///< see nelder_mead.h
+};
+
+struct FrameFit {
+  int frame = 0;  ///< index in Recording::frames
+  std::string name;
+  int raw_points = 0, object_points = 0;  ///< cloud before / after filtering
+  ChamferResult residuals;                ///< at the optimum (vertex_residual: visible only)
+  std::vector<double> surface_residual;   ///< #V: |x - NN_Y(x)| for every boundary vertex, NaN else
+  std::vector<Eigen::Vector3d> positions;  ///< simulated equilibrium at the optimum
+  std::vector<bool> visible;
+  Cloud cloud;  ///< filtered and aligned
+  std::string solver_status;
+};
+
+struct ParameterFit {
+  FitParameter parameter;
+  double value = 0;          ///< fitted (physical units of the field)
+  double sigma = 0;          ///< 1-sigma uncertainty, same units (inf: not determined)
+  double relative_sigma = 0;  ///< sigma / |value|
+  bool identifiable = true;
+  bool at_bound = false;
+  std::string note;
+};
+
+struct CalibrationResult {
+  std::vector<ParameterFit> parameters;
+  double error = 0;  ///< e at the optimum, m^2 (mean over frames)
+  std::vector<FrameFit> frames;
+  NelderMeadResult optimizer;
+  int evaluations = 0;  ///< objective calls (starts + Hessian)
+  double seconds = 0, seconds_per_evaluation = 0;
+  double setup_seconds = 0;  ///< filtering, alignment, scenes
+  double noise_sigma = 0;    ///< m, from the rest frame
+  IcpResult icp;
+  Eigen::Isometry3d cloud_to_model = Eigen::Isometry3d::Identity();  ///< T
+  std::string alignment_frame;
+  Eigen::MatrixXd hessian;     ///< natural coordinates
+  Eigen::MatrixXd covariance;  ///< natural coordinates
+  int residual_count = 0;      ///< N of the covariance formula
+  std::vector<std::string> warnings;
+};
+
+/// Runs the whole calibration. Throws core::InputError for bad input (a recording without a
+/// loaded frame with a cloud, a bad template or --fit field); never for physics (a solve that
+/// fails makes that evaluation's error +huge).
+CalibrationResult Calibrate(const Recording& recording, const CalibrationOptions& options);
+
+/// Writes result.json, trace.csv, convergence.png, frame-<name>.png (if `pictures`) and
+/// calibrated.xml into `dir` (created).
+void WriteCalibrationOutputs(const Recording& recording, const CalibrationOptions& options,
+                             const CalibrationResult& result, const std::filesystem::path& dir,
+                             bool pictures = true);
+
+/// Points sampled uniformly by area on the triangles of `x` whose three vertices are flagged
+/// (deterministic for a given seed).
+Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
+                    const std::vector<fem::Triangle>& triangles, const std::vector<bool>& vertices,
+                    int count, unsigned seed = 1);
+
+/// The convergence plot (the paper's Fig. 3): best, intermediate and worst simplex values per
+/// iteration for each start, log scale (calibration/src/plot_opencv.cc).
+void WriteConvergencePlot(const std::vector<SimplexTraceRow>& trace, int starts,
+                          const std::filesystem::path& png);
+
+}  // namespace pliant::calibration
