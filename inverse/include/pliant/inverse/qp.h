@@ -21,6 +21,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -72,9 +73,24 @@ struct QpResult {
 
 class QpSolver {
  public:
+  QpSolver();
+  ~QpSolver();
+  QpSolver(const QpSolver& other);  ///< copies the warm-start state
+  QpSolver& operator=(const QpSolver& other);
+  QpSolver(QpSolver&&) noexcept;
+  QpSolver& operator=(QpSolver&&) noexcept;
+
   QpResult Solve(const QpProblem& problem, const QpOptions& options = {});
+  /// Same, into `result`, reusing its storage: with this overload a steady-state solve (sizes
+  /// not growing) performs no heap allocation at all.
+  void Solve(const QpProblem& problem, const QpOptions& options, QpResult* result);
   /// Forgets the working set, so the next Solve starts cold.
   void ResetWarmStart();
+
+  struct Workspace;  ///< internal (qp.cc)
+
+ private:
+  std::unique_ptr<Workspace> ws_;
 };
 
 /// The KKT residual of a result (stationarity, primal feasibility, complementarity, dual signs),
