@@ -67,6 +67,9 @@ void PositionEffector::Init() {
   PLIANT_CHECK_INPUT(weight.value().maxCoeff() > 0, weight.location(), Describe(),
                      ": weight = ", weight.value().transpose(),
                      " controls no axis (at least one must be > 0)");
+  // Sized now, so that monitors fix their columns at their own Init.
+  position.set(std::vector<Vec3>(indices.value().size(), Vec3::Zero()));
+  error.set(std::vector<Vec3>(indices.value().size(), Vec3::Zero()));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -260,14 +263,17 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
 
 // ---------------------------------------------------------------------------------------------
 
+void QPInverseSolver::Init() {
+  // Sized now, so that monitors fix their columns at their own Init.
+  lambda.set(std::vector<double>(model->actuators.size(), 0.0));
+  delta.set(std::vector<double>(model->actuators.size(), 0.0));
+}
+
 void QPInverseSolver::BwdInit() {
   // The model's rows may be built after this (BwdInit runs children first): only what the
   // actuators give here; the row data is copied at the first solve (Prepare).
-  const size_t na = model->actuators.size();
   input_.limits.clear();
   for (ForcePointActuator* a : model->actuators) input_.limits.push_back(a->Limits());
-  lambda.set(std::vector<double>(na, 0.0));
-  delta.set(std::vector<double>(na, 0.0));
   Reset();
 }
 

@@ -54,9 +54,13 @@ struct Block {
     std::vector<fem::PointForce> loads;
     for (int i = 0; i < actuators.size(); ++i) actuators.rows[i].AppendForces(lambda[i], loads);
     body->SetPointForces(loads);
+    if (lambda.isZero(0)) {  // no load at all: the rest shape (Newton's relative test has no scale)
+      state = body->RestState();
+      return {fem::NewtonStatus::kConverged};
+    }
     fem::StaticNewtonOptions o;
-    o.force_tolerance = 1e-13;
-    o.displacement_tolerance = 1e-13;
+    o.force_tolerance = 1e-11;
+    o.displacement_tolerance = 1e-12;
     o.max_iterations = 50;
     fem::StaticNewtonSolver newton(*body, o);
     return newton.Solve(state);

@@ -236,6 +236,7 @@ class QPInverseSolver final : public core::Component, public core::Solver {
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, solves, 0, "", "Output: QP solves so far", .kind = FieldKind::kOutput);
 
+  void Init() override;
   void BwdInit() override;
   void Reset() override;
   void Solve(const core::StepContext& context) override;
