@@ -1,5 +1,7 @@
 #include "pliant/inverse/components.h"
 
+#include <dlfcn.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -12,6 +14,14 @@ namespace {
 
 double Bound(double v) { return v >= 1e30 ? kInf : (v <= -1e30 ? -kInf : v); }
 double Step(double v) { return v > 0 ? v : kInf; }
+
+// OpenBLAS's thread count, if OpenBLAS is the BLAS loaded (looked up at run time: the BLAS is
+// whatever CHOLMOD was linked with).
+void SetBlasThreads(int threads) {
+  using SetThreads = void (*)(int);
+  if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))
+    reinterpret_cast<SetThreads>(f)(threads);
+}
 
 }  // namespace
 
@@ -116,6 +126,7 @@ void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
 
 void InverseFemSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
+  if (blasThreads.value() > 0) SetBlasThreads(blasThreads.value());
   const std::string who = Describe();
   const fem::TetMesh& mesh = topology->mesh();
   const int n = body_->num_nodes();
@@ -175,8 +186,6 @@ void InverseFemSolver::BwdInit() {
         row_axis_.push_back(axis);
       }
     }
-    eff->position.set(std::vector<Vec3>(idx.size(), Vec3::Zero()));
-    eff->error.set(std::vector<Vec3>(idx.size(), Vec3::Zero()));
   }
   Eigen::VectorXd rest(3 * n);
   for (int i = 0; i < n; ++i) rest.segment<3>(3 * i) = mesh.points[i];
@@ -200,8 +209,7 @@ void InverseFemSolver::Reset() {
   applied_ = InverseCommand{Eigen::VectorXd::Zero(na), {}, 0};
   command_.Publish(applied_);
   command_seen_ = command_.version();
-  ComplianceBlocks none;
-  compliance_.Publish(none);
+  compliance_.Publish(FemSnapshot{});
   updates.set(0);
   linearizationError.set(0.0);
 }
@@ -229,10 +237,12 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
   }
   // Effector positions, and the linearisation error of the prediction made for this lambda.
   const Eigen::VectorXd h_e = effector_rows_.Evaluate(sim_.x);
-  for (PositionEffector* e : effectors) {
-    auto& p = e->position.edit();
-    for (size_t j = 0; j < p.size(); ++j)
-      p[j] = sim_.x.segment<3>(3 * e->indices.value()[j]);
+  snapshot_.effector_positions.resize(effectors.size());
+  for (size_t e = 0; e < effectors.size(); ++e) {
+    const auto& idx = effectors[e]->indices.value();
+    auto& p = snapshot_.effector_positions[e];
+    p.resize(idx.size());
+    for (size_t j = 0; j < idx.size(); ++j) p[j] = sim_.x.segment<3>(3 * idx[j]);
   }
   if (applied_.prediction.size() == h_e.size() && h_e.size() > 0) {
     // Per vertex: the distance over its controlled axes.
@@ -246,9 +256,11 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
     }
     linearizationError.set(worst);
   }
+  snapshot_.linearization_error = linearizationError.value();
   // Linearise at the new equilibrium and publish.
+  ComplianceBlocks& blocks = snapshot_.blocks;
   const bool ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
-                                         &blocks_);
+                                         &blocks);
   factorSeconds.set(linearization_->timings().factor_seconds);
   complianceSeconds.set(linearization_->timings().compliance_seconds);
   if (!ok) {
@@ -256,8 +268,8 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
     SetInvalid("the tangent stiffness is not positive definite (is the body held?)");
     return;
   }
-  blocks_.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
-  compliance_.Publish(blocks_);
+  blocks.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
+  compliance_.Publish(snapshot_);
   updates.set(updates.value() + 1);
 }
 
@@ -291,7 +303,7 @@ void QPInverseSolver::Prepare() {
 }
 
 void QPInverseSolver::Reset() {
-  blocks_ = {};
+  snapshot_ = {};
   seen_ = 0;
   have_previous_ = false;
   qp_.ResetWarmStart();
@@ -302,8 +314,9 @@ void QPInverseSolver::Reset() {
 void QPInverseSolver::Solve(const core::StepContext& context) {
   (void)context;
   InverseFemSolver& fem = *model.get();
-  fem.compliance().FetchIfNewer(&blocks_, &seen_);
-  if (!blocks_.valid) {
+  fem.compliance().FetchIfNewer(&snapshot_, &seen_);
+  const ComplianceBlocks& blocks = snapshot_.blocks;
+  if (!blocks.valid) {
     status.set("waiting");
     return;
   }
@@ -315,16 +328,16 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
     const PositionEffector* e = fem.effectors[fem.row_effector()[r]];
     const auto& t = e->target.value();
     const size_t j = static_cast<size_t>(fem.row_point()[r]);
-    input_.targets[r] = j < t.size() ? t[j][fem.row_axis()[r]] : blocks_.effector_now[r];
+    input_.targets[r] = j < t.size() ? t[j][fem.row_axis()[r]] : blocks.effector_now[r];
   }
-  input_.blocks = &blocks_;
+  input_.blocks = &blocks;
   input_.epsilon = epsilon.value();
   if (have_previous_) {
     input_.lambda_prev = lambda_prev_;
     input_.stroke_prev = stroke_prev_;
   } else {
-    input_.lambda_prev = blocks_.lambda;
-    input_.stroke_prev = blocks_.actuator_now - input_.actuator_rest;
+    input_.lambda_prev = blocks.lambda;
+    input_.stroke_prev = blocks.actuator_now - input_.actuator_rest;
   }
   const QpProblem problem = BuildInverseQp(input_);
   QpOptions options;
@@ -349,22 +362,28 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
     fem.actuators[i]->force.set(result.x[i]);
     fem.actuators[i]->displacement.set(pred.strokes[i]);
   }
-  // Remaining error at the last equilibrium, per effector vertex.
-  for (PositionEffector* e : fem.effectors) {
-    auto& err = e->error.edit();
+  // Positions and remaining error at the last equilibrium, per effector vertex.
+  linearizationError.set(snapshot_.linearization_error);
+  femUpdate.set(static_cast<int>(blocks.fem_step));
+  for (size_t e = 0; e < fem.effectors.size(); ++e) {
+    PositionEffector* eff = fem.effectors[e];
+    auto& pos = eff->position.edit();
+    const auto& now = snapshot_.effector_positions[e];
+    std::copy(now.begin(), now.end(), pos.begin());
+    auto& err = eff->error.edit();
     std::fill(err.begin(), err.end(), Vec3::Zero());
   }
   for (int r = 0; r < ne; ++r) {
     PositionEffector* e = fem.effectors[fem.row_effector()[r]];
     e->error.edit()[fem.row_point()[r]][fem.row_axis()[r]] =
-        blocks_.effector_now[r] - input_.targets[r];
+        blocks.effector_now[r] - input_.targets[r];
   }
   for (PositionEffector* e : fem.effectors) {
     double worst = 0;
     for (const Vec3& v : e->error.value()) worst = std::max(worst, v.norm());
     e->errorNorm.set(worst);
   }
-  fem.command().Publish(InverseCommand{result.x, pred.effectors, blocks_.fem_step});
+  fem.command().Publish(InverseCommand{result.x, pred.effectors, blocks.fem_step});
 }
 
 PLIANT_REGISTER_COMPONENT(ForcePointActuator, "Inverse",

@@ -9,21 +9,23 @@
      Two loops, as in the paper: the FEM loop at 50 Hz (forward static solve under the newest
      forces, tangent factorisation, compliance W and free motion) and the QP loop at 600 Hz
      (forces within 0 .. 1.5 N, at most 0.05 N change per QP step, finger stroke -5 .. 20 mm),
-     deterministic here (threaded="false"). Run 4 s:
+     deterministic here (threaded="false"; with "true" the QP loop runs in its own thread, which
+     is why the actuators, effectors, trajectory and monitor sit in the control node). Run 4 s:
        pliant run scenes/paper/inverse_cylinder.xml --until 4
      It writes inverse_cylinder.csv (time, targets, effector positions, lambda, delta, QP
      residual, linearisation error, every FEM tick) and inverse_cylinder_snapshots/ (a picture
      each second: displacement in mm, targets red, effectors blue).
 
-     Grid nodes (i, j, k), index i + 9 (j + 9 k), k = 0 at the base, 10 at the top:
-       thumb (8, 4, 7) = 611 at (3, 0, 5.6) cm, index (0, 1, 8) = 657, middle (0, 7, 6) = 549;
-       effectors (8, 8, 10) = 890, (0, 4, 10) = 846, (4, 0, 10) = 814 on the top rim. -->
-<Node name="root" dt="0.01" gravity="0 0 -9.81">
+     Grid nodes (i, j, k), index i + 7 (j + 7 k), k = 0 at the base, 8 at the top (2592
+     tetrahedra, 441 nodes): thumb (6, 3, 5) = 272 at (3, 0, 5) cm, index (0, 1, 6) = 301 at
+     (-2.4, -1.8, 6) cm, middle (0, 5, 4) = 231 at (-2.4, 1.8, 4) cm; effectors (6, 6, 8) = 440,
+     (0, 3, 8) = 413, (3, 0, 8) = 395 on the top rim. -->
+<Node name="root" gravity="0 0 -9.81">
   <RequiredPlugin name="fem"/>
   <RequiredPlugin name="inverse"/>
   <RequiredPlugin name="render"/>
   <MultiRateAnimationLoop subloops="object control" rates="50 600" threaded="false"/>
-  <CylinderGridTopology name="grid" n="9 9 11" radius="0.03" length="0.08"/>
+  <CylinderGridTopology name="grid" n="7 7 9" radius="0.03" length="0.08"/>
   <Camera name="front" width="480" height="360" position="0.16 -0.2 0.17" lookAt="0 0 0.04"/>
   <VisualPlane point="0 0 0" normal="0 0 1" halfSize="0.08" cellSize="0.01"/>
   <Snapshot camera="@front" every="600" directory="inverse_cylinder_snapshots"/>
@@ -34,20 +36,11 @@
     <DiagonalMass name="mass" massDensity="100"/>
     <BoxROI name="base" position="@../grid.position" box="-0.1 -0.1 -0.001 0.1 0.1 0.001"/>
     <FixedConstraint name="palm" indices="@base.indices"/>
-    <ForcePointActuator name="thumb" index="611" minForce="0" maxForce="1.5"
-                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
-    <ForcePointActuator name="index" index="657" minForce="0" maxForce="1.5"
-                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
-    <ForcePointActuator name="middle" index="549" minForce="0" maxForce="1.5"
-                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
-    <PositionEffector name="rim" indices="890 846 814" weight="1 1 0"
-                      target="@/control/trajectory.position"/>
     <InverseFemSolver name="fem" topology="@../grid" state="@dof" forceField="@elastic"
-                      mass="@mass" constraints="@palm" actuators="@thumb @index @middle"
-                      effectors="@rim"/>
+                      mass="@mass" constraints="@palm" actuators="@/control/thumb @/control/index @/control/middle"
+                      effectors="@/control/rim"/>
     <VisualSurface state="@dof" triangles="@../grid.triangles" colorBy="displacement"
                    scalarScale="1000" legendTitle="|u| (mm)"/>
-    <VisualPoints points="@rim.position" color="0.1 0.3 0.9" pointSize="6"/>
   </Node>
   <Node name="control">
     <TargetTrajectory name="trajectory" points="3"
@@ -59,9 +52,18 @@
                         0.0172132 0.0182132 0.08  -0.034 -0.003 0.08  -0.004 -0.033 0.08
                         0.0212132 0.0212132 0.08  -0.03 0 0.08  0 -0.03 0.08
                         0.0212132 0.0212132 0.08  -0.03 0 0.08  0 -0.03 0.08"/>
+    <ForcePointActuator name="thumb" index="272" minForce="0" maxForce="1.5"
+                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
+    <ForcePointActuator name="index" index="301" minForce="0" maxForce="1.5"
+                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
+    <ForcePointActuator name="middle" index="231" minForce="0" maxForce="1.5"
+                        minDisplacement="-0.005" maxDisplacement="0.02" maxForceVariation="0.05"/>
+    <PositionEffector name="rim" indices="440 413 395" weight="1 1 0"
+                      target="@trajectory.position"/>
     <QPInverseSolver name="qp" model="@/object/fem" epsilon="1e-4"/>
     <VisualPoints points="@trajectory.position" color="0.9 0.1 0.1" pointSize="6"/>
-    <FieldMonitor fields="trajectory.position ../object/rim.position qp.lambda qp.delta qp.residual ../object/fem.linearizationError"
+    <VisualPoints points="@rim.position" color="0.1 0.3 0.9" pointSize="6"/>
+    <FieldMonitor fields="trajectory.position rim.position qp.lambda qp.delta qp.residual qp.linearizationError"
                   file="inverse_cylinder.csv" every="12"/>
   </Node>
 </Node>

@@ -30,8 +30,10 @@
 // base in the palm or on the table), else K is singular and the FEM solver reports
 // `factorization_failed`.
 // Threads: with the QP loop in its own thread, the two solvers exchange data only through their
-// LatestValue mailboxes; the fields each writes are written by its own thread (monitor the QP's
-// fields from the QP's sub-loop).
+// LatestValue mailboxes. Every output of the actuators, effectors and QPInverseSolver is
+// written by the QP loop (put them, the trajectory and their monitor in the QP's sub-loop: the
+// threaded loop refuses field links across threads); InverseFemSolver writes only its own
+// fields and the MechanicalObject.
 #pragma once
 
 #include <cstdint>
@@ -98,8 +100,8 @@ class PositionEffector final : public core::Component {
                "Weight of each world axis x y z in the objective; 0: the axis is not controlled",
                .min = 0.0);
   PLIANT_FIELD(std::vector<Vec3>, position, {}, "m",
-               "Output: positions of the effector vertices at the last FEM equilibrium",
-               .kind = FieldKind::kOutput);
+               "Output: positions of the effector vertices at the last FEM equilibrium (written "
+               "by the QP loop)", .kind = FieldKind::kOutput);
   PLIANT_FIELD(std::vector<Vec3>, error, {}, "m",
                "Output: position - target on the controlled axes (QP loop)",
                .kind = FieldKind::kOutput);
@@ -134,6 +136,13 @@ class TargetTrajectory final : public core::Component {
   Waypoints waypoints_;
 };
 
+/// What the FEM loop hands to the QP loop.
+struct FemSnapshot {
+  ComplianceBlocks blocks;
+  std::vector<std::vector<Vec3>> effector_positions;  ///< per effector, per vertex (m)
+  double linearization_error = 0;                     ///< m, of the forward solve just done
+};
+
 /// What the QP loop hands to the FEM loop.
 struct InverseCommand {
   Eigen::VectorXd lambda;      ///< na (N)
@@ -157,6 +166,11 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
                .min_open = true);
   PLIANT_FIELD(fem::TangentOption, tangent, fem::TangentOption::exact, "",
                "Tangent of Newton and of the compliance: exact or corotational");
+  PLIANT_FIELD(int, blasThreads, 1, "",
+               "Threads of the BLAS under CHOLMOD (OpenBLAS), set at init for the whole process; "
+               "the supernodes of these meshes are small and more threads only oversubscribe "
+               "(300 ms instead of 30 ms per update on a loaded machine); 0: leave as is",
+               .min = 0.0, .max = 256.0);
   PLIANT_FIELD(std::string, status, "", "",
                "Output: the forward solve's Newton status (converged, max_iterations, ...), or "
                "factorization_failed when K is not positive definite",
@@ -192,7 +206,7 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   const std::vector<int>& row_point() const { return row_point_; }
   const std::vector<int>& row_axis() const { return row_axis_; }
   /// The mailboxes between the two loops.
-  core::LatestValue<ComplianceBlocks>& compliance() { return compliance_; }
+  core::LatestValue<FemSnapshot>& compliance() { return compliance_; }
   core::LatestValue<InverseCommand>& command() { return command_; }
 
  private:
@@ -202,11 +216,11 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   std::vector<fem::PointForce> base_loads_;
   std::unique_ptr<fem::StaticNewtonSolver> newton_;
   std::unique_ptr<QuasiStaticLinearization> linearization_;
-  core::LatestValue<ComplianceBlocks> compliance_;
+  core::LatestValue<FemSnapshot> compliance_;
   core::LatestValue<InverseCommand> command_;
   std::uint64_t command_seen_ = 0;
   InverseCommand applied_;
-  ComplianceBlocks blocks_;
+  FemSnapshot snapshot_;
 };
 
 /// The QP loop of the inverse problem (see the top of the file and inverse_qp.h).
@@ -235,6 +249,11 @@ class QPInverseSolver final : public core::Component, public core::Solver {
                "Output: the actuator strokes predicted by eq. 5, in link order",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, solves, 0, "", "Output: QP solves so far", .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, linearizationError, 0.0, "m",
+               "Output: the FEM loop's linearizationError of its last update (copied here, so "
+               "that the QP loop's thread can monitor it)", .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, femUpdate, 0, "",
+               "Output: which FEM update (1, 2, ...) the last QP used", .kind = FieldKind::kOutput);
 
   void Init() override;
   void BwdInit() override;
@@ -244,7 +263,7 @@ class QPInverseSolver final : public core::Component, public core::Solver {
  private:
   void Prepare();
   bool prepared_ = false;
-  ComplianceBlocks blocks_;
+  FemSnapshot snapshot_;
   std::uint64_t seen_ = 0;
   QpSolver qp_;
   InverseQpInput input_;
