@@ -53,7 +53,7 @@ struct IcpOptions {
 
 struct IcpResult {
   Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();  ///< maps the cloud onto target
-  double rms = 0;       ///< m, RMS distance of the correspondences at the end
+  double rms = 0;  ///< m, RMS point-to-plane distance of the final correspondences
   double inlier_fraction = 0;  ///< cloud points with a correspondence within the max distance
   int iterations = 0;
   bool converged = false;  ///< PCL converged and rms <= max_rms
@@ -65,5 +65,19 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
 /// `surface_samples` densely sample (median absolute deviation of signed point-to-plane
 /// distances, local planes fitted to the samples).
 double EstimateNoise(const Cloud& cloud, const Cloud& surface_samples);
+
+/// Uniform random points on the boundary of `mesh` (its tetrahedra's free faces), about one per
+/// spacing^2 of area (m), seeded and deterministic. With `viewpoint` (world, m), only triangles
+/// whose outward normal faces it (back-face culling: the visible part of a convex object; no
+/// occlusion test). Throws core::InputError for a non-manifold mesh.
+Cloud SampleSurface(const fem::TetMesh& mesh, double spacing,
+                    const std::optional<Vec3>& viewpoint = std::nullopt, unsigned seed = 1);
+
+/// `X * p` for every point.
+Cloud TransformCloud(const Cloud& cloud, const Eigen::Isometry3d& X);
+
+/// PCL's own PLY reader (pcl::io::loadPLYFile), for checking ReadPlyCloud against an
+/// independent implementation. Throws core::InputError when PCL fails.
+Cloud ReadPlyWithPcl(const std::filesystem::path& file);
 
 }  // namespace pliant::calibration
