@@ -59,6 +59,25 @@ double MaxAbs(const Eigen::Ref<const Eigen::MatrixXd>& a) {
   return a.size() == 0 ? 0.0 : a.cwiseAbs().maxCoeff();
 }
 
+// The scale a constraint value is compared at: the problem's scale (its largest finite bound,
+// 1 if none) plus the magnitudes at play in this constraint (|c| |x| bounds the rounding).
+double RowScale(double value, double lo, double hi, double cx, double pscale) {
+  double s = std::max(std::abs(value), cx);
+  if (std::isfinite(lo)) s = std::max(s, std::abs(lo));
+  if (std::isfinite(hi)) s = std::max(s, std::abs(hi));
+  return pscale + s;
+}
+
+double ProblemScale(const QpProblem& q) {
+  double s = 0;
+  for (const Eigen::VectorXd* v : {&q.lower, &q.upper, &q.row_lower, &q.row_upper}) {
+    for (Eigen::Index i = 0; i < v->size(); ++i) {
+      if (std::isfinite((*v)[i])) s = std::max(s, std::abs((*v)[i]));
+    }
+  }
+  return s > 0 ? s : 1.0;
+}
+
 }  // namespace
 
 // Everything Solve needs, sized to the largest problem seen so far, so that a steady-state
@@ -117,6 +136,7 @@ struct Tolerances {
   double neg;     // absolute eigenvalue below which H counts as indefinite
   double gmax;    // |g|_inf
   double hmax;    // |H|_max
+  double pscale;  // the problem's scale for feasibility (largest finite bound, or 1)
 };
 
 // Symmetric eigen-decomposition by cyclic Jacobi rotations (a = V diag(lam) V^T) on the
@@ -182,11 +202,8 @@ class ActiveSet {
   // Feasibility tolerance of constraint j at x.
   double FeasTol(int j, double value) const {
     const double lo = P_.Lower(j), hi = P_.Upper(j);
-    double s = 1 + std::abs(value);
-    if (std::isfinite(lo)) s = std::max(s, 1 + std::abs(lo));
-    if (std::isfinite(hi)) s = std::max(s, 1 + std::abs(hi));
-    if (j >= n_) s = std::max(s, 1 + w_.cnorm[j] * MaxAbs(w_.x.head(n_)));
-    return tol_.primal * s;
+    const double cx = j < n_ ? 0.0 : w_.cnorm[j] * MaxAbs(w_.x.head(n_));
+    return tol_.primal * RowScale(value, lo, hi, cx, tol_.pscale);
   }
 
   // Appends constraint j at `side` if its normal is independent of the working set; returns
@@ -313,8 +330,10 @@ class ActiveSet {
     const int n = n_, k = w_.k, r = n - k;
     auto grad = w_.grad.head(n);
     grad.noalias() = P_.H * w_.x.head(n);
+    hx_max_ = MaxAbs(grad);
     grad += P_.g;
     auto p = w_.p.head(n);
+    reduced_gradient_ = 0;
     if (r == 0) {
       p.setZero();
       return 0;
@@ -330,11 +349,12 @@ class ActiveSet {
     auto V = w_.V.topLeftCorner(r, r);
     auto wv = w_.w.head(r);
     wv.noalias() = V.transpose() * gr;
-    double null2 = 0, lmin = kInf;
+    double null2 = 0, range2 = 0, lmin = kInf;
     for (int i = 0; i < r; ++i) {
       lmin = std::min(lmin, w_.lam[i]);
-      if (w_.lam[i] <= tol_.rank) null2 += wv[i] * wv[i];
+      (w_.lam[i] <= tol_.rank ? null2 : range2) += wv[i] * wv[i];
     }
+    reduced_gradient_ = std::sqrt(range2);
     if (min_eig) *min_eig = lmin;
     if (lmin < -tol_.neg) return -1;
     const bool zero_curvature = std::sqrt(null2) > DualTol();
@@ -356,6 +376,7 @@ class ActiveSet {
     const int n = n_, k = w_.k;
     auto grad = w_.grad.head(n);
     grad.noalias() = P_.H * w_.x.head(n);
+    hx_max_ = MaxAbs(grad);
     grad += P_.g;
     auto mu = w_.mu.head(k);
     mu.noalias() = w_.Q.topLeftCorner(n, k).transpose() * grad;
@@ -366,28 +387,31 @@ class ActiveSet {
     }
   }
 
-  QpStatus Run(int max_iterations, int* iterations, bool at_minimizer, std::string* detail) {
+  // Iterates from a feasible x and an independent working set active at x. `minimised`: x was
+  // just moved to the minimiser on the working set (one Newton step already taken).
+  QpStatus Run(int max_iterations, int* iterations, bool minimised, std::string* detail) {
     const int n = n_;
     auto x = w_.x.head(n);
     auto p = w_.p.head(n);
     int dropped = -1;
     signed char dropped_side = 0;
+    // Consecutive unblocked Newton steps on the same working set: one lands on the minimiser up
+    // to rounding; a few more refine it when the reduced Hessian is ill-conditioned.
+    int full_steps = minimised ? 1 : 0;
     for (int guard = 0; guard < 4 * max_iterations + 16; ++guard) {
-      int mode = 0;
-      if (!at_minimizer) {
-        double lmin = 0;
-        mode = ComputeStep(&lmin);
-        if (mode < 0) {
-          if (detail) {
-            std::ostringstream os;
-            os << "hessian is not positive semidefinite (reduced eigenvalue " << lmin << ")";
-            *detail = os.str();
-          }
-          return QpStatus::kInvalidProblem;
+      double lmin = 0;
+      const int mode = ComputeStep(&lmin);
+      if (mode < 0) {
+        if (detail) {
+          std::ostringstream os;
+          os << "hessian is not positive semidefinite (reduced eigenvalue " << lmin << ")";
+          *detail = os.str();
         }
+        return QpStatus::kInvalidProblem;
       }
       const double xscale = 1 + x.cwiseAbs().maxCoeff();
-      if (at_minimizer || (mode == 0 && p.cwiseAbs().maxCoeff() <= 1e-14 * xscale)) {
+      if (mode == 0 && (reduced_gradient_ <= DualTol() || full_steps >= 3 ||
+                        p.cwiseAbs().maxCoeff() <= 1e-15 * xscale)) {
         Multipliers();
         const bool bland = *iterations >= 2 * nc_ + 10;
         int drop = -1;
@@ -412,7 +436,7 @@ class ActiveSet {
         w_.in_w[dropped] = 0;
         Drop(drop);
         ++*iterations;
-        at_minimizer = false;
+        full_steps = 0;
         continue;
       }
       // Ratio test.
@@ -452,9 +476,9 @@ class ActiveSet {
           x[block] = block_side == kHi ? hi_of(block) : lo_of(block);
         }
         ++*iterations;
-        at_minimizer = false;
+        full_steps = 0;
       } else {
-        at_minimizer = true;
+        ++full_steps;
       }
     }
     if (detail) *detail = "active-set loop did not settle (numerical stall)";
@@ -464,7 +488,9 @@ class ActiveSet {
   // Multipliers and reduced gradients are compared with the size of the gradient terms.
   double DualTol() const {
     const double xmax = n_ > 0 ? w_.x.head(n_).cwiseAbs().maxCoeff() : 0.0;
-    return tol_.dual * (1 + std::max(tol_.gmax, tol_.hmax * xmax));
+    // Relative to the gradient's terms, floored at the rounding error of H x.
+    return std::max(tol_.dual * std::max(tol_.gmax, hx_max_),
+                    1e3 * kEps * n_ * tol_.hmax * xmax);
   }
 
  private:
@@ -473,6 +499,8 @@ class ActiveSet {
 
   const View& P_;
   QpSolver::Workspace& w_;
+  double reduced_gradient_ = 0;
+  double hx_max_ = 0;  // |H x|_inf at the last gradient evaluation  // |Z^T grad| on the positive-curvature part, last ComputeStep
   Tolerances tol_;
   int n_, nc_;
 };
@@ -614,6 +642,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
   tol.dual = std::max(100 * rel, 1e-12);
   tol.dep = 1e-11;
   tol.gmax = MaxAbs(problem.gradient);
+  tol.pscale = ProblemScale(problem);
   tol.hmax = hmax;
   tol.rank = 1e-11 * hmax * std::max(1, n);
   tol.neg = 1e-9 * std::max(hmax, 1e-300) * std::max(1, n);
@@ -676,9 +705,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
     for (int i = 0; i < m; ++i) {
       const double value = A.row(i).dot(x);
       const double lo = problem.row_lower[i], hi = problem.row_upper[i];
-      double s = 1 + std::abs(value);
-      if (std::isfinite(lo)) s = std::max(s, 1 + std::abs(lo));
-      if (std::isfinite(hi)) s = std::max(s, 1 + std::abs(hi));
+      const double s = RowScale(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.pscale);
       if (RowViolation(value, lo, hi) > tol.primal * s || lo > hi) violated = true;
     }
     if (violated) {
@@ -688,6 +715,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
         if (problem.row_lower[i] > problem.row_upper[i]) w.prow[ne++] = i;
       }
       const int n1 = n + ne;
+      double phase1_tol = 0;
       auto H1 = w.H1.topLeftCorner(n1, n1);
       H1.setZero();
       auto lo1 = w.lo1.head(n1);
@@ -717,6 +745,10 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
       const double h1max = MaxAbs(H1);
       tol1.gmax = 0;
       tol1.hmax = h1max;
+      // The phase-1 gradient with respect to y is the row residual itself: its multipliers and
+      // reduced gradient are held to the primal tolerance, so that "least violation > 0" is
+      // decided at the precision rows are checked with.
+      tol1.dual = tol.primal;
       tol1.rank = 1e-11 * h1max * n1;
       tol1.neg = 1e-9 * std::max(h1max, 1e-300) * n1;
       View P1{n1, 0, H1, g1, lo1, hi1, w.empty_rows.leftCols(n1), w.empty_vec, w.empty_vec};
@@ -728,6 +760,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
         core1.AddActive(nullptr, nullptr, 0);
         const QpStatus s1 = core1.Run(options.max_iterations, &iterations, false, &res.detail);
         if (s1 == QpStatus::kMaxIterations) status = s1;
+        phase1_tol = core1.DualTol();
       }
       // Row windows for phase 2: violated and crossed rows become equalities at their value.
       auto al2 = w.al2.head(m);
@@ -735,12 +768,11 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
       for (int i = 0; i < m; ++i) {
         const double value = A.row(i).dot(x);
         const double lo = problem.row_lower[i], hi = problem.row_upper[i];
-        double s = 1 + std::abs(value) + A.row(i).cwiseAbs().sum() * x.cwiseAbs().maxCoeff();
-        if (std::isfinite(lo)) s = std::max(s, 1 + std::abs(lo));
-        if (std::isfinite(hi)) s = std::max(s, 1 + std::abs(hi));
-        if (lo > hi || RowViolation(value, lo, hi) > tol.primal * s) {
+        const double s = RowScale(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.pscale);
+        const double threshold = std::max(tol.primal * s, phase1_tol);
+        if (lo > hi || RowViolation(value, lo, hi) > threshold) {
           al2[i] = au2[i] = value;
-          relaxed = relaxed || RowViolation(value, lo, hi) > tol.primal * s;
+          relaxed = relaxed || RowViolation(value, lo, hi) > threshold;
         } else {
           al2[i] = lo;
           au2[i] = hi;
@@ -822,15 +854,16 @@ double KktResidual(const QpProblem& q, const QpResult& r) {
   Eigen::VectorXd ATmu = Eigen::VectorXd::Zero(n);
   if (m > 0) ATmu = q.rows.transpose() * r.row_multipliers;
   const Eigen::VectorXd stat = Hx + q.gradient - ATmu - r.bound_multipliers;
-  const double ds = 1 + std::max({MaxAbs(q.gradient), MaxAbs(Hx), MaxAbs(ATmu),
-                                  MaxAbs(r.bound_multipliers)});
+  double ds = std::max({MaxAbs(q.gradient), MaxAbs(Hx), MaxAbs(ATmu),
+                        MaxAbs(r.bound_multipliers)});
+  if (!(ds > 0)) ds = 1;
+  const double pscale = ProblemScale(q);
   double res = stat.cwiseAbs().maxCoeff() / ds;
   if (n == 0) res = 0;
-  const double xs = 1 + (n > 0 ? x.cwiseAbs().maxCoeff() : 0.0);
+  const double xs = n > 0 ? x.cwiseAbs().maxCoeff() : 0.0;
   const bool relaxed = r.status == QpStatus::kInfeasibleRelaxed;
   auto check = [&](double value, double lo, double hi, double mu, double cnorm, bool is_row) {
-    const double ps = 1 + std::max({std::isfinite(lo) ? std::abs(lo) : 0.0,
-                                    std::isfinite(hi) ? std::abs(hi) : 0.0, cnorm * xs});
+    const double ps = RowScale(value, lo, hi, cnorm * xs, pscale);
     double viol = lo > hi ? std::max(lo - value, value - hi) : RowViolation(value, lo, hi);
     if (is_row && relaxed && viol > 0) return;  // relaxed row: equality at its value
     res = std::max(res, viol / ps);
