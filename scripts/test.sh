@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs what Pliant needs, builds it, and runs the whole test suite: the `ci` preset
 # (optimised, assertions on), then the AddressSanitizer + UBSan build of the engine, then a
-# short libFuzzer run on the scene loader. `.ci/run` calls exactly this.
+# short libFuzzer run on the scene loader and the PLY reader. `.ci/run` calls exactly this.
 #   scripts/test.sh            everything
 #   PLIANT_SKIP_ASAN=1 / PLIANT_SKIP_FUZZ=1 to leave a stage out locally
 set -euo pipefail
@@ -28,11 +28,13 @@ if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
 fi
 
 if [ -z "${PLIANT_SKIP_FUZZ:-}" ]; then
-  echo "== fuzz: scene loader, 60 s"
+  echo "== fuzz: scene loader 60 s, recording PLY reader 30 s"
   cmake --preset fuzz >/dev/null
-  cmake --build --preset fuzz --target scene_loader_fuzz
-  mkdir -p build/fuzz/corpus
+  cmake --build --preset fuzz --target scene_loader_fuzz ply_reader_fuzz
+  mkdir -p build/fuzz/corpus build/fuzz/corpus_ply
   build/fuzz/bin/scene_loader_fuzz -max_total_time=60 -max_len=4096 -timeout=10 \
     -rss_limit_mb=2048 build/fuzz/corpus tests/fuzz/corpus
+  build/fuzz/bin/ply_reader_fuzz -max_total_time=30 -max_len=4096 -timeout=10 \
+    -rss_limit_mb=2048 build/fuzz/corpus_ply tests/fuzz/corpus_ply
 fi
 echo "== all tests passed"
