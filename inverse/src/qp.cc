@@ -410,8 +410,10 @@ class ActiveSet {
         return QpStatus::kInvalidProblem;
       }
       const double xscale = 1 + x.cwiseAbs().maxCoeff();
-      if (mode == 0 && (reduced_gradient_ <= DualTol() || full_steps >= 3 ||
-                        p.cwiseAbs().maxCoeff() <= 1e-15 * xscale)) {
+      // Stationary on the working set: the Newton step is negligible, or it was taken and left
+      // a reduced gradient at the tolerance (or three refinements did not do better).
+      if (mode == 0 && (p.cwiseAbs().maxCoeff() <= 1e-15 * xscale || full_steps >= 3 ||
+                        (full_steps >= 1 && reduced_gradient_ <= DualTol()))) {
         Multipliers();
         const bool bland = *iterations >= 2 * nc_ + 10;
         int drop = -1;
@@ -490,7 +492,7 @@ class ActiveSet {
     const double xmax = n_ > 0 ? w_.x.head(n_).cwiseAbs().maxCoeff() : 0.0;
     // Relative to the gradient's terms, floored at the rounding error of H x.
     return std::max(tol_.dual * std::max(tol_.gmax, hx_max_),
-                    1e3 * kEps * n_ * tol_.hmax * xmax);
+                    64 * kEps * n_ * tol_.hmax * xmax);
   }
 
  private:

@@ -215,6 +215,58 @@ TEST(QpTest, KktOnThousandsOfRandomProblems) {
   EXPECT_GT(count[2], 200);
 }
 
+// Units vary (forces in N, compliances in m/N or mm/N): H from 1e-6 to 1e6, x from 1e-3 to
+// 1e3, with degenerate rows (copies scaled by -2, windows of zero width on one side, fixed
+// variables) and larger sizes (n up to 20, m up to 30). Scale-invariant tolerances: KKT to 1e-9
+// relative, and a warm re-solve of the same problem in at most one iteration.
+TEST(QpTest, KktOnScaledDegenerateAndLargerProblems) {
+  std::mt19937 rng(4242);
+  std::normal_distribution<double> N(0, 1);
+  std::uniform_real_distribution<double> U(0, 1);
+  for (int trial = 0; trial < 3000; ++trial) {
+    const bool large = trial % 3 == 2;
+    const int n = 1 + static_cast<int>(rng() % (large ? 20 : 8));
+    const int m = static_cast<int>(rng() % (large ? 31 : 9));
+    const double hs = std::pow(10.0, static_cast<int>(rng() % 13) - 6);
+    const double xs = std::pow(10.0, static_cast<int>(rng() % 7) - 3);
+    const int rank = rng() % 2 ? n : static_cast<int>(rng() % (n + 1));
+    const Eigen::MatrixXd B = Eigen::MatrixXd::NullaryExpr(rank, n, [&] { return N(rng); });
+    QpProblem q;
+    q.hessian = hs * B.transpose() * B;
+    const Eigen::VectorXd xr = xs * Eigen::VectorXd::NullaryExpr(n, [&] { return N(rng); });
+    const bool boxed = rank < n;  // bounded whatever g
+    q.gradient = hs * xs * Eigen::VectorXd::NullaryExpr(n, [&] { return N(rng); });
+    q.lower.resize(n);
+    q.upper.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const int k = boxed ? 0 : static_cast<int>(rng() % 4);
+      q.lower[i] = k >= 2 ? -kInf : xr[i] - xs * U(rng);
+      q.upper[i] = k == 1 || k == 3 ? kInf : xr[i] + xs * U(rng);
+      if (rng() % 10 == 0) q.lower[i] = q.upper[i] = xr[i];
+    }
+    q.rows = Eigen::MatrixXd::NullaryExpr(m, n, [&] { return N(rng); });
+    q.row_lower.resize(m);
+    q.row_upper.resize(m);
+    for (int i = 0; i < m; ++i) {
+      if (i > 0 && rng() % 5 == 0) q.rows.row(i) = q.rows.row(i - 1) * (rng() % 2 ? 1.0 : -2.0);
+      const double ax = q.rows.row(i).dot(xr);
+      const int k = static_cast<int>(rng() % 4);
+      q.row_lower[i] = k == 2 ? -kInf : ax - (rng() % 3 == 0 ? 0.0 : xs * U(rng));
+      q.row_upper[i] = k == 1 ? kInf : ax + (rng() % 3 == 0 ? 0.0 : xs * U(rng));
+    }
+    QpSolver solver;
+    const QpResult r = solver.Solve(q);
+    ASSERT_EQ(r.status, QpStatus::kOptimal)
+        << "trial " << trial << " n " << n << " m " << m << " hs " << hs << " xs " << xs
+        << " violation " << r.max_violation << " " << r.detail;
+    ASSERT_LE(KktResidual(q, r), 1e-9) << "trial " << trial;
+    const QpResult again = solver.Solve(q);
+    ASSERT_EQ(again.status, QpStatus::kOptimal);
+    ASSERT_LE(again.iterations, 1) << "trial " << trial;
+    ASSERT_LE(KktResidual(q, again), 1e-9) << "trial " << trial;
+  }
+}
+
 TEST(QpTest, KktResidualSeesAWrongAnswer) {
   std::mt19937 rng(7);
   QpSolver solver;
