@@ -6,6 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <regex>
 #include <string>
 
 #include "pliant/core/animation_loops.h"
@@ -229,6 +232,44 @@ TEST(InverseComponents, EveryFieldHasHelp) {
        std::initializer_list<const core::Component*>{&a, &e, &t, &f, &q}) {
     for (const core::BaseField* field : c->fields()) EXPECT_FALSE(field->help().empty()) << field->name();
   }
+}
+
+}  // namespace
+}  // namespace pliant::inverse
+
+namespace pliant::inverse {
+namespace {
+
+TEST(InverseComponents, ThePaperSceneTracksItsTrajectory) {
+  // scenes/paper/inverse_cylinder.xml without its pictures, the first 1.5 s (the +6 mm bend and
+  // half of the way to +4 mm in y): forces within bounds, effectors within 0.3 mm of the moving
+  // target (the QP's residual: 3 vertices x 2 axes for 3 forces is not square), linearisation
+  // error of the applied forces below 2 um.
+  std::ifstream in(PLIANT_SOURCE_DIR "/scenes/paper/inverse_cylinder.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  xml = std::regex_replace(xml, std::regex("<Snapshot[^>]*/>"), "");
+  xml = std::regex_replace(xml, std::regex("file=\"inverse_cylinder.csv\""),
+                           "file=\"" PLIANT_BINARY_DIR "/inverse_cylinder_test.csv\"");
+  auto scene = core::Scene::LoadString(xml, PLIANT_SOURCE_DIR "/scenes/paper/inverse_cylinder.xml");
+  scene->Init();
+  auto* qp = scene->Find<QPInverseSolver>("control/qp");
+  auto* rim = scene->Find<PositionEffector>("control/rim");
+  double worst_error = 0, worst_lin = 0, max_force = 0, bend_x = 0;
+  for (int k = 0; k < 900; ++k) {
+    ASSERT_TRUE(scene->Step().ok) << k;
+    if (k + 1 == 750) bend_x = rim->position.value()[0].x();  // t = 1.25 s
+    if (k < 12) continue;
+    worst_error = std::max(worst_error, rim->errorNorm.value());
+    worst_lin = std::max(worst_lin, qp->linearizationError.value());
+    for (double f : qp->lambda.value()) max_force = std::max(max_force, f);
+    ASSERT_EQ(qp->status.value(), "optimal") << k;
+  }
+  EXPECT_LT(worst_error, 3e-4);
+  EXPECT_LT(worst_lin, 2e-6);
+  EXPECT_GT(max_force, 0.05);  // the fingers did work
+  EXPECT_LE(max_force, 1.5);
+  // At 1.25 s the target is the +6 mm bend: the rim is there to within the residual.
+  EXPECT_GT(bend_x, 0.0212132 + 0.0057);
 }
 
 }  // namespace

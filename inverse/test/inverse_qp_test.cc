@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cstdio>
 
 #include "inverse_test_util.h"
 
@@ -75,6 +76,9 @@ TEST(InverseQp, AReachableTargetIsMetByTheLinearModelAndThenByTheFem) {
     ASSERT_EQ(r.status, QpStatus::kOptimal);
   }
   EXPECT_LT((r.x - lambda_star).norm(), 1e-8 * lambda_star.norm());
+  std::printf("effector error after each Gauss-Newton iteration (m):");
+  for (double e : errors) std::printf(" %.3g", e);
+  std::printf("\n");
   EXPECT_GT(errors[0], 1e-6);   // the linear model alone is not exact (large deformation)
   EXPECT_LT(errors[0], 1e-3);
   EXPECT_LT(errors[2], 1e-3 * errors[0]);  // quadratic convergence
