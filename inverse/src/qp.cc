@@ -603,6 +603,7 @@ double RowViolation(double value, double lo, double hi) {
 
 void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResult* out) {
   const auto start = std::chrono::steady_clock::now();
+  if (!ws_) ws_ = std::make_unique<Workspace>();  // a moved-from solver
   QpResult& res = *out;
   res.detail.clear();
   res.iterations = 0;

@@ -753,6 +753,52 @@ TEST(QpTest, WarmAndColdAgreeAlongSlowlyChangingProblems) {
   EXPECT_LT(warm_iterations, cold_iterations / 2);
 }
 
+TEST(QpTest, WarmAndColdAgreeWhenRowsDriftIntoInfeasibility) {
+  // Stroke windows narrowing and moving: some solves feasible, some relaxed.
+  std::mt19937 rng(55);
+  std::normal_distribution<double> N(0, 1);
+  int relaxed = 0, optimal = 0;
+  for (int seq = 0; seq < 10; ++seq) {
+    QpProblem q = InverseLike(rng, 4, 3, 1.0, 1e-2);
+    QpSolver warm_solver, cold_solver;
+    QpOptions cold_options;
+    cold_options.warm_start = false;
+    for (int step = 0; step < 80; ++step) {
+      const double width = 0.05 + 0.5 * std::abs(std::cos(0.07 * step + seq));
+      for (int i = 0; i < q.rows.rows(); ++i) {
+        const double centre = 1.5 * std::sin(0.05 * step + i + seq);
+        q.row_lower[i] = centre - width;
+        q.row_upper[i] = centre + width;
+      }
+      q.gradient += 0.01 * Eigen::VectorXd::NullaryExpr(q.gradient.size(), [&] { return N(rng); });
+      const QpResult w = warm_solver.Solve(q);
+      const QpResult c = cold_solver.Solve(q, cold_options);
+      ASSERT_EQ(w.status, c.status) << seq << " " << step;
+      ASSERT_LE((w.x - c.x).cwiseAbs().maxCoeff(), 1e-9) << seq << " " << step;
+      ASSERT_NEAR(w.max_violation, c.max_violation, 1e-9);
+      ASSERT_LE(KktResidual(q, w), 1e-9);
+      (w.status == QpStatus::kInfeasibleRelaxed ? relaxed : optimal) += 1;
+    }
+  }
+  EXPECT_GT(relaxed, 50);
+  EXPECT_GT(optimal, 50);
+}
+
+TEST(QpTest, CopiedSolverKeepsItsWarmStart) {
+  std::mt19937 rng(9);
+  const QpProblem q = RandomProblem(rng, RandomSpec{});
+  QpSolver solver;
+  const QpResult first = solver.Solve(q);
+  QpSolver copy = solver;
+  const QpResult again = copy.Solve(q);
+  EXPECT_TRUE(again.warm_started);
+  EXPECT_LE((again.x - first.x).norm(), 1e-12);
+  QpSolver moved = std::move(copy);
+  EXPECT_TRUE(moved.Solve(q).warm_started);
+  copy = solver;  // assignment after a move restores a usable solver
+  EXPECT_TRUE(copy.Solve(q).warm_started);
+}
+
 TEST(QpTest, ResetWarmStartStartsCold) {
   std::mt19937 rng(4);
   const QpProblem q = RandomProblem(rng, RandomSpec{});
