@@ -4,11 +4,14 @@
 // with n = 3..5 actuators and 3 or 5 effector rows. "cold": every solve from scratch; "warm":
 // the effector targets (d_e) and the free strokes (d_a) drift a little between solves, as in
 // the 600 Hz control loop, and each solve starts from the previous working set.
-// Counters: us_per_solve (wall time of Solve), iterations (working-set changes per solve),
-// at_bound (active constraints at the optimum, per solve).
+// Counters: us_per_solve (mean wall time of Solve, from QpResult::seconds), us_p99 and us_max
+// (its 99th percentile and maximum), iterations (working-set changes per solve), at_bound
+// (active constraints at the optimum, per solve), not_optimal (solves neither optimal nor
+// relaxed: must be 0). The Time column adds Google Benchmark's pause/resume overhead.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -69,6 +72,8 @@ void BM_Qp(benchmark::State& state) {
   options.warm_start = warm;
   long solves = 0, iterations = 0, active = 0, not_optimal = 0;
   double seconds = 0;
+  std::vector<double> times;
+  times.reserve(1 << 20);
   size_t which = 0;
   for (auto _ : state) {
     state.PauseTiming();
@@ -84,6 +89,7 @@ void BM_Qp(benchmark::State& state) {
     solver.Solve(p.qp, options, &result);
     benchmark::DoNotOptimize(result.x.data());
     seconds += result.seconds;
+    if (times.size() < times.capacity()) times.push_back(result.seconds);
     ++solves;
     iterations += result.iterations;
     not_optimal += result.status != QpStatus::kOptimal &&
@@ -92,6 +98,11 @@ void BM_Qp(benchmark::State& state) {
     for (QpActive a : result.row_active) active += a != QpActive::kInactive;
   }
   state.counters["us_per_solve"] = 1e6 * seconds / static_cast<double>(solves);
+  std::sort(times.begin(), times.end());
+  if (!times.empty()) {
+    state.counters["us_p99"] = 1e6 * times[times.size() * 99 / 100];
+    state.counters["us_max"] = 1e6 * times.back();
+  }
   state.counters["iterations"] = static_cast<double>(iterations) / static_cast<double>(solves);
   state.counters["at_bound"] = static_cast<double>(active) / static_cast<double>(solves);
   state.counters["not_optimal"] = static_cast<double>(not_optimal);
