@@ -29,6 +29,7 @@
     <PlaneContact name="table" normal="0 0 1" offset="0" stiffness="1e5"/>
     <CalibrationSolver name="solver" topology="@loader" state="@dof" forceField="@fem"
                        mass="@mass" partialConstraints="@anchor @spin" forces="@load"
-                       contact="@table" useGravity="false"/>
+                       contact="@table" useGravity="false" forceTolerance="1e-7"
+                       displacementTolerance="1e-7"/>
   </Node>
 </Node>

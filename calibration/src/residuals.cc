@@ -97,4 +97,40 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vec
   return r;
 }
 
+ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
+                           const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
+                           double alpha) {
+  ChamferResult r;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.n_visible = static_cast<int>(model_x.size());
+  r.n_cloud = static_cast<int>(cloud.points().size());
+  if (model_x.empty() || model_y.empty() || cloud.empty()) {
+    r.error = std::numeric_limits<double>::infinity();
+    r.vertex_residual.assign(model_x.size(), nan);
+    r.cloud_residual.assign(cloud.points().size(), nan);
+    return r;
+  }
+  double sx = 0;
+  r.vertex_residual.resize(model_x.size());
+  for (std::size_t i = 0; i < model_x.size(); ++i) {
+    double d2 = 0;
+    cloud.Nearest(model_x[i], &d2);
+    sx += d2;
+    r.vertex_residual[i] = std::sqrt(d2);
+  }
+  const PointTree tree(model_y);
+  double sy = 0;
+  r.cloud_residual.resize(cloud.points().size());
+  for (std::size_t j = 0; j < cloud.points().size(); ++j) {
+    double d2 = 0;
+    tree.Nearest(cloud.points()[j], &d2);
+    sy += d2;
+    r.cloud_residual[j] = std::sqrt(d2);
+  }
+  r.term_x = sx / r.n_visible;
+  r.term_y = sy / r.n_cloud;
+  r.error = r.term_x + alpha * r.term_y;
+  return r;
+}
+
 }  // namespace pliant::calibration

@@ -1,5 +1,8 @@
 #include "pliant/calibration/visibility.h"
 
+#include <cmath>
+
+#include "pliant/fem/mesh_topology.h"
 #include "pliant/render/camera.h"
 #include "pliant/render/renderer.h"
 #include "pliant/render/scene.h"
@@ -12,12 +15,14 @@ struct VisibilityRenderer::Impl {
   std::vector<fem::Triangle> triangles;
   render::Triangles tri;
   render::VisibilityOptions options;
+  double cos_max = 0;
 };
 
 VisibilityRenderer::VisibilityRenderer(const CameraInfo& camera, const Eigen::Isometry3d& X_WC,
                                        std::vector<fem::Triangle> triangles,
-                                       double depth_tolerance)
+                                       double depth_tolerance, double max_view_angle_deg)
     : impl_(std::make_unique<Impl>()) {
+  impl_->cos_max = std::cos(max_view_angle_deg * M_PI / 180.0);
   render::Intrinsics k;
   k.fx = camera.fx;
   k.fy = camera.fy;
@@ -36,6 +41,13 @@ VisibilityRenderer::VisibilityRenderer(const CameraInfo& camera, const Eigen::Is
 VisibilityRenderer::~VisibilityRenderer() = default;
 
 std::vector<bool> VisibilityRenderer::Visible(const std::vector<Eigen::Vector3d>& x) {
+  std::vector<bool> strict, loose;
+  Visible(x, &strict, &loose);
+  return strict;
+}
+
+void VisibilityRenderer::Visible(const std::vector<Eigen::Vector3d>& x, std::vector<bool>* strict,
+                                 std::vector<bool>* loose) {
   render::Vertices v(static_cast<int>(x.size()), 3);
   for (int i = 0; i < v.rows(); ++i) v.row(i) = x[i].transpose();
   render::Scene scene;
@@ -45,9 +57,16 @@ std::vector<bool> VisibilityRenderer::Visible(const std::vector<Eigen::Vector3d>
   std::vector<bool> used(x.size(), false);
   for (const auto& t : impl_->triangles)
     for (int i : t) used[i] = true;
-  std::vector<bool> out(x.size(), false);
-  for (std::size_t i = 0; i < x.size(); ++i) out[i] = used[i] && vis.vertices[i];
-  return out;
+  const std::vector<Eigen::Vector3d> normals = fem::VertexNormals(x, impl_->triangles);
+  const Eigen::Vector3d eye = impl_->camera->X_WC().translation();
+  strict->assign(x.size(), false);
+  loose->assign(x.size(), false);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    if (!used[i] || !vis.vertices[i]) continue;
+    (*loose)[i] = true;
+    const Eigen::Vector3d ray = (eye - x[i]).normalized();
+    (*strict)[i] = normals[i].dot(ray) >= impl_->cos_max;
+  }
 }
 
 std::vector<bool> VisibleWithoutCamera(const std::vector<Eigen::Vector3d>& x,

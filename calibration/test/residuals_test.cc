@@ -64,7 +64,23 @@ TEST(ChamferError, HandComputedCase) {
 
 TEST(ChamferError, NothingVisibleIsInfinite) {
   const PointTree y({{0, 0, 0}});
-  EXPECT_TRUE(std::isinf(ChamferError({{1, 1, 1}}, {false}, y, 1.0).error));
+  EXPECT_TRUE(std::isinf(ChamferError({{1, 1, 1}}, std::vector<bool>{false}, y, 1.0).error));
+}
+
+TEST(ChamferError, TwoSetsVersionMatchesBruteForce) {
+  // model_x for the first term, the superset model_y for the second.
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  std::vector<Eigen::Vector3d> mx(100), my, y(500);
+  for (auto& p : mx) p = {u(rng), u(rng), u(rng)};
+  my = mx;
+  for (int k = 0; k < 80; ++k) my.push_back({u(rng), u(rng), u(rng)});
+  for (auto& p : y) p = {u(rng), u(rng), u(rng)};
+  const ChamferResult r = ChamferError(mx, my, PointTree(y), 0.5);
+  double sx = 0, sy = 0;
+  for (const auto& p : mx) sx += BruteNearest2(p, y);
+  for (const auto& p : y) sy += BruteNearest2(p, my);
+  EXPECT_NEAR(r.error, sx / 100 + 0.5 * sy / 500, 1e-16);
 }
 
 }  // namespace

@@ -45,11 +45,36 @@ TEST(Visibility, BoxSeenObliquelyShowsTheTopAndTheNearFace) {
                           p.z() > eps && p.z() < 0.06 - eps;
     if (top) seen_top += vis[i];
     if (front) seen_front += vis[i];
-    if ((top || front) && std::abs(p.y()) < 0.03 - eps) EXPECT_TRUE(vis[i]) << p.transpose();
+    // On the top-back and front-bottom edges the vertex normal is half turned away: grazing.
+    if (((top && !back) || (front && !bottom)) && std::abs(p.y()) < 0.03 - eps)
+      EXPECT_TRUE(vis[i]) << p.transpose();
+    if ((top && back) || (front && bottom)) EXPECT_FALSE(vis[i]) << p.transpose();
     if ((back && !top) || (bottom && !front) || interior) EXPECT_FALSE(vis[i]) << p.transpose();
   }
-  EXPECT_EQ(seen_top, 49);
-  EXPECT_EQ(seen_front, 49);
+  EXPECT_EQ(seen_top, 42);  // 7 x 7, less the back edge
+  EXPECT_EQ(seen_front, 42);
+}
+
+TEST(Visibility, GrazingAngleRuleFollowsTheNormal) {
+  // A flat plate seen at 60 degrees from its normal is visible with the default 75 degrees,
+  // not with a 55-degree limit.
+  const fem::TetMesh mesh =
+      fem::MakeRegularGridTetMesh({5, 5, 2}, {-0.02, -0.02, 0}, {0.02, 0.02, 0.002});
+  const auto tri = fem::ExtractBoundary(mesh).triangles;
+  const Eigen::Vector3d target(0, 0, 0.002);
+  const Eigen::Vector3d eye =
+      target + 0.5 * Eigen::Vector3d(std::sin(M_PI / 3), 0, std::cos(M_PI / 3));
+  const Eigen::Isometry3d pose = LookAt(eye, target, Eigen::Vector3d::UnitZ());
+  VisibilityRenderer wide(Kinect(), pose, tri, 1e-3, 75.0), narrow(Kinect(), pose, tri, 1e-3, 55.0);
+  const auto a = wide.Visible(mesh.points), b = narrow.Visible(mesh.points);
+  int na = 0, nb = 0;
+  for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+    const Eigen::Vector3d& p = mesh.points[i];
+    if (p.z() > 0.002 - 1e-9 && std::abs(p.x()) < 0.02 - 1e-9 && std::abs(p.y()) < 0.02 - 1e-9)
+      na += a[i], nb += b[i];
+  }
+  EXPECT_EQ(na, 9);  // the 3 x 3 interior top nodes
+  EXPECT_EQ(nb, 0);
 }
 
 TEST(Visibility, StraightDownSeesOnlyTheTopFace) {

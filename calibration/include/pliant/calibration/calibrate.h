@@ -43,6 +43,12 @@ struct CalibrationOptions {
   std::string template_dir = ".";           ///< relative paths in the template resolve here
   std::vector<FitParameter> fit;            ///< empty: DefaultFitParameters()
   double alpha = 1.0;                       ///< weight of the cloud-to-model term of eq. (4)
+  /// X_V of eq. (4): the visible vertices (refine = 1, the paper), or the visible surface
+  /// k-subdivided (refine = k: points splitting each visible edge in k and the triangles'
+  /// interior subdivision points, moving with the mesh). A coarse mesh's vertices are
+  /// centimetres apart, so NN_XV(y) measures the mesh spacing more than the fit: k = 4 brings
+  /// it below the depth noise.
+  int refine = 4;
   NelderMeadOptions optimizer;
   CloudFilterOptions filter;
   IcpOptions icp;
@@ -58,7 +64,7 @@ struct FrameFit {
   int frame = 0;  ///< index in Recording::frames
   std::string name;
   int raw_points = 0, object_points = 0;  ///< cloud before / after filtering
-  ChamferResult residuals;                ///< at the optimum (vertex_residual: visible only)
+  ChamferResult residuals;  ///< at the optimum, over the refined visible points (see refine)
   std::vector<double> surface_residual;   ///< #V: |x - NN_Y(x)| for every boundary vertex, NaN else
   std::vector<Eigen::Vector3d> positions;  ///< simulated equilibrium at the optimum
   std::vector<bool> visible;
@@ -84,6 +90,8 @@ struct CalibrationResult {
   int evaluations = 0;  ///< objective calls (starts + Hessian)
   double seconds = 0, seconds_per_evaluation = 0;
   double setup_seconds = 0;  ///< filtering, alignment, scenes
+  double simulation_seconds = 0, visibility_seconds = 0, error_seconds = 0;  ///< in evaluations
+  long newton_iterations = 0;  ///< over all evaluations and frames
   double noise_sigma = 0;    ///< m, from the rest frame
   IcpResult icp;
   Eigen::Isometry3d cloud_to_model = Eigen::Isometry3d::Identity();  ///< T

@@ -50,4 +50,11 @@ struct ChamferResult {
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& visible,
                            const PointTree& cloud, double alpha);
 
+/// The same with two model point sets: `model_x` for the first term (the points the camera
+/// must have seen) and `model_y` for NN_XV of the second (the points a cloud point may lie on;
+/// a superset, e.g. without the grazing-angle cut). vertex_residual is over `model_x`.
+ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
+                           const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
+                           double alpha);
+
 }  // namespace pliant::calibration

@@ -1,0 +1,146 @@
+// `pliant calibrate RECORDING_DIR [--scene T.xml] [--fit FIELD ...] [--out DIR] ...`: fits scene
+// fields (E and nu by default) to a recording (calibration/calibrate.h, docs/calibration.md).
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.h"
+#include "pliant/calibration/calibrate.h"
+#include "pliant/calibration/recording.h"
+#include "pliant/core/error.h"
+
+namespace pliant::app {
+
+namespace {
+
+struct CalibrateArgs {
+  std::string recording;
+  std::string scene;
+  std::vector<std::string> fit;
+  std::string out;
+  double alpha = 1.0;
+  int starts = 3;
+  int max_evaluations = 200;
+  double xtol = 1e-4;
+  double ftol = 1e-7;
+  double voxel = 0.0;
+  bool no_align = false;
+  bool no_pictures = false;
+  bool quiet = false;
+};
+
+int RunCalibrate(const CalibrateArgs& a) {
+  using core::SourceLocation;
+  PLIANT_CHECK_INPUT(a.alpha >= 0 && std::isfinite(a.alpha), SourceLocation{"--alpha"},
+                     "alpha = ", a.alpha, " must be a finite number >= 0");
+  PLIANT_CHECK_INPUT(a.starts >= 1 && a.starts <= 50, SourceLocation{"--starts"}, "starts = ",
+                     a.starts, " must be in [1, 50]");
+  PLIANT_CHECK_INPUT(a.max_evaluations >= 3, SourceLocation{"--max-evals"}, "max-evals = ",
+                     a.max_evaluations, " must be >= 3");
+  PLIANT_CHECK_INPUT(a.xtol > 0 && a.xtol < 1, SourceLocation{"--xtol"}, "xtol = ", a.xtol,
+                     " must be in (0, 1) (unit-cube units)");
+  PLIANT_CHECK_INPUT(a.ftol >= 0 && a.ftol < 1, SourceLocation{"--ftol"}, "ftol = ", a.ftol,
+                     " must be in [0, 1)");
+  PLIANT_CHECK_INPUT(a.voxel >= 0 && std::isfinite(a.voxel), SourceLocation{"--voxel"},
+                     "voxel = ", a.voxel, " must be >= 0 (m)");
+  calibration::CalibrationOptions o;
+  for (const std::string& f : a.fit)
+    o.fit.push_back(calibration::ParseFitParameter(f, SourceLocation{"--fit"}));
+  if (!a.scene.empty()) {
+    std::ifstream in(a.scene);
+    PLIANT_CHECK_INPUT(in.good(), SourceLocation{"--scene"}, "cannot read the scene template '",
+                       a.scene, "'");
+    std::stringstream s;
+    s << in.rdbuf();
+    o.template_xml = s.str();
+    o.template_name = a.scene;
+    o.template_dir = std::filesystem::absolute(a.scene).parent_path().string();
+  }
+  o.alpha = a.alpha;
+  o.optimizer.starts = a.starts;
+  o.optimizer.max_evaluations = a.max_evaluations;
+  o.optimizer.xtol_abs = a.xtol;
+  o.optimizer.ftol_rel = a.ftol;
+  o.filter.voxel = a.voxel;
+  o.align = !a.no_align;
+  const bool tty = isatty(STDERR_FILENO);
+  if (!a.quiet) {
+    o.log = [](const std::string& s) { std::cerr << "calibrate: " << s << "\n"; };
+    o.on_evaluation = [tty](int start, int evaluation, double value, double best) {
+      if (tty) {
+        std::fprintf(stderr, "\rcalibrate: start %d  evaluation %4d  e = %.4e  best %.4e m^2 ",
+                     start + 1, evaluation, value, best);
+      } else if (evaluation % 20 == 0) {
+        std::fprintf(stderr, "calibrate: start %d evaluation %d e = %.4e best %.4e m^2\n",
+                     start + 1, evaluation, value, best);
+      }
+      std::fflush(stderr);
+    };
+  }
+  const calibration::Recording rec = calibration::LoadRecording(a.recording);
+  const std::filesystem::path out =
+      a.out.empty() ? std::filesystem::path("calibration-" +
+                                            std::filesystem::absolute(a.recording)
+                                                .lexically_normal()
+                                                .filename()
+                                                .string())
+                    : std::filesystem::path(a.out);
+  const calibration::CalibrationResult r = calibration::Calibrate(rec, o);
+  if (!a.quiet && tty) std::cerr << "\n";
+  calibration::WriteCalibrationOutputs(rec, o, r, out, !a.no_pictures);
+  bool solved = true;
+  for (const auto& f : r.frames) solved = solved && f.solver_status == "converged";
+  if (!a.quiet) {
+    for (const auto& w : r.warnings) std::cerr << "calibrate: warning: " << w << "\n";
+    std::printf("calibrated %s in %.1f s (%d evaluations, %.1f ms each)\n", a.recording.c_str(),
+                r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation);
+    for (const auto& p : r.parameters) {
+      std::printf("  %-28s = %.6g +- %.3g%s%s\n", p.parameter.path.c_str(), p.value, p.sigma,
+                  p.identifiable ? "" : "  (NOT IDENTIFIABLE: ", 
+                  p.identifiable ? "" : (p.note + ")").c_str());
+    }
+    std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
+                1e3 * std::sqrt(r.error), 1e3 * r.noise_sigma, out.string().c_str());
+  }
+  if (!solved) {
+    std::cerr << "calibrate: error: the simulation did not converge at the optimum for some "
+                 "frame (see result.json frames[].solver_status)\n";
+    return kExitSimulationFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Subcommand AddCalibrateCommand(CLI::App& app) {
+  auto args = std::make_shared<CalibrateArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "calibrate",
+      "Fit scene fields (default: Young's modulus and Poisson's ratio) to a recording "
+      "(spec/recording-v1.md) by Nelder-Mead on eq. (4) of Ficuciello et al.");
+  cmd->add_option("recording", args->recording, "Recording directory")->required();
+  cmd->add_option("--scene", args->scene,
+                  "Template scene (default: the built-in calibration/data/press.xml)");
+  cmd->add_option("--fit", args->fit,
+                  "Field to fit, path.field[:lower:upper[:log|lin]] (repeatable; default "
+                  "object/fem.youngModulus and object/fem.poissonRatio)");
+  cmd->add_option("--out", args->out, "Output directory (default: calibration-<recording>)");
+  cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)");
+  cmd->add_option("--starts", args->starts, "Starting simplexes");
+  cmd->add_option("--max-evals", args->max_evaluations, "Objective calls per start at most");
+  cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)");
+  cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction");
+  cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
+  cmd->add_flag("--no-align", args->no_align, "Trust the recording's registration (no ICP)");
+  cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
+  cmd->add_flag("--quiet", args->quiet, "No progress and no summary");
+  return {cmd, [args] { return RunCalibrate(*args); }};
+}
+
+}  // namespace pliant::app
