@@ -289,7 +289,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   bool converged = false;
   std::vector<int> idx(1);
   std::vector<float> d2(1);
-  std::vector<double> residuals;
+  std::vector<double> residuals, recent_motion;
   for (int it = 0; it < o.max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
@@ -332,13 +332,22 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
     std::nth_element(residuals.begin(), residuals.begin() + residuals.size() / 2, residuals.end());
     scale = 1.4826 * residuals[residuals.size() / 2];
     const double next = std::clamp(4 * rms, 0.001, o.max_correspondence_distance);
-    // Converged: the step moves no point by more than ~0.1 um.
-    const bool small = angle * std::sqrt(L2) < 1e-7 && delta.tail<3>().norm() < 1e-7;
-    if (small && next >= 0.9 * max_distance) {
+    // Converged: the step moves no point by more than 1 um (1e-3 of typical depth noise) and
+    // the correspondence distance has settled; or, since pairs switching near the distance
+    // cut-off make the last steps dither, the last 5 steps all moved points by < 10 um.
+    const double motion = angle * std::sqrt(L2) + delta.tail<3>().norm();
+    recent_motion.push_back(motion);
+    bool settled = recent_motion.size() >= 5;
+    for (std::size_t m = recent_motion.size() >= 5 ? recent_motion.size() - 5 : 0;
+         m < recent_motion.size(); ++m)
+      settled = settled && recent_motion[m] < 1e-5;
+    const bool small = motion < 1e-6;
+    if (next < 0.9 * max_distance) {
+      max_distance = next;
+    } else if (small || settled) {
       converged = true;
       break;
     }
-    max_distance = std::min(max_distance, next);
   }
 
   // Fitness: inliers within the (final) distance, RMS point-to-plane distance of the pairs.
