@@ -166,7 +166,9 @@ TEST(InverseQp, AnUnreachableTargetGivesTheConstrainedLeastSquaresOptimum) {
     EXPECT_GT(pred.residual, 1e-3);
     EXPECT_NEAR(0.5 * pred.residual * pred.residual,
                 f + 0.5 * (st.c.effector_free - targets).squaredNorm(), 1e-12);
-    if (max_stroke < 1) EXPECT_NEAR(pred.strokes.maxCoeff(), max_stroke, 1e-9);
+    if (max_stroke < 1) {
+      EXPECT_NEAR(pred.strokes.maxCoeff(), max_stroke, 1e-9);
+    }
   }
 }
 
