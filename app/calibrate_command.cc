@@ -23,6 +23,7 @@ struct CalibrateArgs {
   std::string recording;
   std::string scene;
   std::vector<std::string> fit;
+  std::vector<std::string> sets;
   std::string out;
   double alpha = 1.0;
   int starts = 3;
@@ -52,6 +53,12 @@ int RunCalibrate(const CalibrateArgs& a) {
   calibration::CalibrationOptions o;
   for (const std::string& f : a.fit)
     o.fit.push_back(calibration::ParseFitParameter(f, SourceLocation{"--fit"}));
+  for (const std::string& s : a.sets) {
+    const std::size_t eq = s.find('=');
+    PLIANT_CHECK_INPUT(eq != std::string::npos && eq > 0, SourceLocation{"--set"}, "'", s,
+                       "' is not path.field=value");
+    o.sets.emplace_back(s.substr(0, eq), s.substr(eq + 1));
+  }
   if (!a.scene.empty()) {
     std::ifstream in(a.scene);
     PLIANT_CHECK_INPUT(in.good(), SourceLocation{"--scene"}, "cannot read the scene template '",
@@ -130,6 +137,9 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--fit", args->fit,
                   "Field to fit, path.field[:lower:upper[:log|lin]] (repeatable; default "
                   "object/fem.youngModulus and object/fem.poissonRatio)");
+  cmd->add_option("--set", args->sets,
+                  "Fix another template field, path.field=value (repeatable), e.g. "
+                  "object/spread.radius=0 for a point load");
   cmd->add_option("--out", args->out, "Output directory (default: calibration-<recording>)");
   cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)");
   cmd->add_option("--starts", args->starts, "Starting simplexes");

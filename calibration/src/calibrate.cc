@@ -204,7 +204,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                                        ? std::string(DefaultPressTemplate())
                                        : options.template_xml;
   PressSimulation sim(rec, loaded, template_xml, options.template_name, options.template_dir,
-                      fit);
+                      fit, options.sets);
   std::vector<PointTree> trees;
   for (int f : loaded) trees.emplace_back(filtered[f]);
   std::optional<VisibilityRenderer> view;
@@ -544,6 +544,10 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     values.push_back(scene->FindField(p.parameter.path)->type_name() == "int"
                          ? std::to_string(std::lround(p.value))
                          : core::FormatDouble(p.value));
+  }
+  for (const auto& [path, value] : options.sets) {
+    fields.push_back(path);
+    values.push_back(value);
   }
   fields.push_back("object/loader.filename");
   values.push_back(rec.mesh_file.string());

@@ -158,7 +158,8 @@ SupportAnchors ChooseSupportAnchors(const fem::TetMesh& mesh, const Support& sup
 PressSimulation::PressSimulation(const Recording& recording, std::vector<int> frames,
                                  std::string_view template_xml, const std::string& template_name,
                                  const std::string& base_dir,
-                                 std::vector<FitParameter> parameters)
+                                 std::vector<FitParameter> parameters,
+                                 const std::vector<std::pair<std::string, std::string>>& sets)
     : frames_(std::move(frames)), parameters_(std::move(parameters)) {
   const SourceLocation manifest{(recording.dir / "recording.json").string()};
   PLIANT_CHECK_INPUT(recording.support.has_value(), manifest,
@@ -198,6 +199,13 @@ PressSimulation::PressSimulation(const Recording& recording, std::vector<int> fr
     set("object/anchor.fixedDirections", JoinVec(anchors_.anchor_axes));
     set("object/spin.indices", std::to_string(anchors_.spin));
     set("object/spin.fixedDirections", JoinVec(anchors_.spin_axes));
+    for (const auto& [path, value] : sets) {
+      try {
+        scene->SetField(path, value, {"--set"});
+      } catch (const InputError& e) {
+        throw InputError({"--set"}, StrCat("'", path, "=", value, "': ", e.message()));
+      }
+    }
     if (scenes_.empty()) {
       // Each fitted field must be a number of the scene, with bounds inside its own range.
       template_values_.resize(static_cast<int>(parameters_.size()));

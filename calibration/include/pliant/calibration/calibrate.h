@@ -42,6 +42,9 @@ struct CalibrationOptions {
   std::string template_name = "press.xml";  ///< for messages
   std::string template_dir = ".";           ///< relative paths in the template resolve here
   std::vector<FitParameter> fit;            ///< empty: DefaultFitParameters()
+  /// Fixed values for other fields of the template, ("path.field", "value"), e.g.
+  /// ("object/spread.radius", "0") for a point load.
+  std::vector<std::pair<std::string, std::string>> sets;
   double alpha = 1.0;                       ///< weight of the cloud-to-model term of eq. (4)
   /// X_V of eq. (4): the visible vertices (refine = 1, the paper), or the visible surface
   /// k-subdivided (refine = k: points splitting each visible edge in k and the triangles'

@@ -17,6 +17,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "pliant/calibration/recording.h"
@@ -76,10 +77,13 @@ class PressSimulation {
   /// One scene per entry of `frames` (indices into recording.frames), from `template_xml`
   /// (text; `template_name` names it in messages, relative paths resolve from `base_dir`).
   /// Checks every fitted parameter against the scene: the field must exist, be int or double,
-  /// and its bounds must lie in the field's own range. Throws core::InputError.
+  /// and its bounds must lie in the field's own range. `sets` are fixed field values
+  /// ("path.field", "value") applied to every scene before Init (after the per-frame fields).
+  /// Throws core::InputError.
   PressSimulation(const Recording& recording, std::vector<int> frames,
                   std::string_view template_xml, const std::string& template_name,
-                  const std::string& base_dir, std::vector<FitParameter> parameters);
+                  const std::string& base_dir, std::vector<FitParameter> parameters,
+                  const std::vector<std::pair<std::string, std::string>>& sets = {});
   ~PressSimulation();
 
   /// Sets the fitted fields to `values` (physical units, one per parameter) in every scene.
