@@ -409,10 +409,10 @@ class ActiveSet {
         }
         return QpStatus::kInvalidProblem;
       }
-      const double xscale = 1 + x.cwiseAbs().maxCoeff();
+      const double xscale = 1 + MaxAbs(x);
       // Stationary on the working set: the Newton step is negligible, or it was taken and left
       // a reduced gradient at the tolerance (or three refinements did not do better).
-      if (mode == 0 && (p.cwiseAbs().maxCoeff() <= 1e-15 * xscale || full_steps >= 3 ||
+      if (mode == 0 && (MaxAbs(p) <= 1e-15 * xscale || full_steps >= 3 ||
                         (full_steps >= 1 && reduced_gradient_ <= DualTol()))) {
         Multipliers();
         const bool bland = *iterations >= 2 * nc_ + 10;
@@ -618,7 +618,11 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
   const int n = static_cast<int>(problem.gradient.size());
   const int m = error.empty() ? static_cast<int>(problem.rows.rows()) : 0;
   if (!error.empty() || options.max_iterations < 0 || !(options.tolerance >= 0)) {
-    if (error.empty()) error = "options: max_iterations must be >= 0 and tolerance >= 0";
+    if (error.empty()) {
+      error = options.max_iterations < 0
+                  ? Cat("options.max_iterations = ", options.max_iterations, " must be >= 0")
+                  : Cat("options.tolerance = ", options.tolerance, " must be >= 0");
+    }
     res.status = QpStatus::kInvalidProblem;
     res.detail = std::move(error);
     res.x.setZero(n);
@@ -861,7 +865,7 @@ double KktResidual(const QpProblem& q, const QpResult& r) {
                         MaxAbs(r.bound_multipliers)});
   if (!(ds > 0)) ds = 1;
   const double pscale = ProblemScale(q);
-  double res = stat.cwiseAbs().maxCoeff() / ds;
+  double res = MaxAbs(stat) / ds;
   if (n == 0) res = 0;
   const double xs = n > 0 ? x.cwiseAbs().maxCoeff() : 0.0;
   const bool relaxed = r.status == QpStatus::kInfeasibleRelaxed;

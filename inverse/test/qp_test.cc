@@ -18,13 +18,18 @@
 namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
-void* operator new(std::size_t size) {
+// GCC flags free() in a replaced operator delete as mismatched once inlined; the pair is
+// consistent (both malloc/free), so the warning is silenced for these definitions only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+[[gnu::noinline]] void* operator new(std::size_t size) {
   ++g_allocations;
   if (void* p = std::malloc(size ? size : 1)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#pragma GCC diagnostic pop
 
 namespace pliant::inverse {
 namespace {
@@ -898,6 +903,15 @@ TEST(QpTest, InvalidInputIsRefusedWithDetail) {
   q.row_upper[0] = -kInf;
   q.row_lower[0] = -kInf;
   expect(q, "row_upper[0] = -inf");
+  q = good;
+  q.rows.resize(0, 2);  // m = 0 is fine, but the windows must then be empty
+  expect(q, "row_lower has size 1, expected 0");
+  QpOptions bad;
+  bad.max_iterations = -1;
+  EXPECT_EQ(solver.Solve(good, bad).detail, "options.max_iterations = -1 must be >= 0");
+  bad = QpOptions{};
+  bad.tolerance = std::nan("");
+  EXPECT_EQ(solver.Solve(good, bad).detail, "options.tolerance = nan must be >= 0");
   // After an invalid problem the solver still works, cold.
   const QpResult r = solver.Solve(good);
   EXPECT_EQ(r.status, QpStatus::kOptimal);
