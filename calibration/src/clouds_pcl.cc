@@ -3,6 +3,7 @@
 // only translation unit of the module that includes PCL headers (they compile slowly).
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -82,12 +83,38 @@ struct CountingIcp : pcl::IterativeClosestPoint<P, P> {
 }  // namespace
 
 Cloud ReadPlyWithPcl(const std::filesystem::path& file) {
-  PclCloud cloud;
-  PLIANT_CHECK_INPUT(pcl::io::loadPLYFile(file.string(), cloud) == 0,
+  // Into a PCLPointCloud2 (PCL's PointXYZ conversion only accepts float x, y, z), then x, y, z
+  // as float or double from PCL's own field table.
+  pcl::PCLPointCloud2 blob;
+  PLIANT_CHECK_INPUT(pcl::io::loadPLYFile(file.string(), blob) == 0,
                      (core::SourceLocation{file.string(), 0}), "PCL cannot read the PLY file");
-  Cloud out;
-  out.reserve(cloud.size());
-  for (const auto& p : cloud) out.emplace_back(p.x, p.y, p.z);
+  int offset[3] = {-1, -1, -1}, type[3] = {0, 0, 0};
+  for (const pcl::PCLPointField& f : blob.fields)
+    for (int a = 0; a < 3; ++a)
+      if (f.name == std::string(1, "xyz"[a])) {
+        offset[a] = static_cast<int>(f.offset);
+        type[a] = f.datatype;
+      }
+  for (int a = 0; a < 3; ++a)
+    PLIANT_CHECK_INPUT(offset[a] >= 0 && (type[a] == pcl::PCLPointField::FLOAT32 ||
+                                          type[a] == pcl::PCLPointField::FLOAT64),
+                       (core::SourceLocation{file.string(), 0}), "PCL found no float/double ",
+                       "xyz"[a]);
+  const std::size_t n = static_cast<std::size_t>(blob.width) * blob.height;
+  Cloud out(n);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a) {
+      const std::uint8_t* p = blob.data.data() + i * blob.point_step + offset[a];
+      if (type[a] == pcl::PCLPointField::FLOAT32) {
+        float v;
+        std::memcpy(&v, p, 4);
+        out[i][a] = v;
+      } else {
+        double v;
+        std::memcpy(&v, p, 8);
+        out[i][a] = v;
+      }
+    }
   return out;
 }
 
@@ -289,7 +316,8 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   bool converged = false;
   std::vector<int> idx(1);
   std::vector<float> d2(1);
-  std::vector<double> residuals, recent_motion;
+  std::vector<double> residuals;
+  std::vector<Eigen::Isometry3d> history;
   for (int it = 0; it < o.max_iterations; ++it) {
     Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
@@ -333,14 +361,16 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
     scale = 1.4826 * residuals[residuals.size() / 2];
     const double next = std::clamp(4 * rms, 0.001, o.max_correspondence_distance);
     // Converged: the step moves no point by more than 1 um (1e-3 of typical depth noise) and
-    // the correspondence distance has settled; or, since pairs switching near the distance
-    // cut-off make the last steps dither, the last 5 steps all moved points by < 10 um.
+    // the correspondence distance has settled; or the iteration has entered a 2-cycle (nearest
+    // neighbours switching back and forth: T_k = T_{k-2} to 1 um), whose amplitude is the
+    // last step, tens of micrometres at most.
     const double motion = angle * std::sqrt(L2) + delta.tail<3>().norm();
-    recent_motion.push_back(motion);
-    bool settled = recent_motion.size() >= 5;
-    for (std::size_t m = recent_motion.size() >= 5 ? recent_motion.size() - 5 : 0;
-         m < recent_motion.size(); ++m)
-      settled = settled && recent_motion[m] < 1e-5;
+    history.push_back(T);
+    bool settled = false;
+    if (history.size() >= 3) {
+      const Eigen::Isometry3d C = history[history.size() - 3].inverse() * T;
+      settled = Eigen::AngleAxisd(C.linear()).angle() * std::sqrt(L2) + C.translation().norm() < 1e-6;
+    }
     const bool small = motion < 1e-6;
     if (next < 0.9 * max_distance) {
       max_distance = next;

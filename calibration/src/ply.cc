@@ -82,7 +82,7 @@ double Decode(const unsigned char* p, PlyType t) {
 class Body {
  public:
   Body(const std::string& data, std::size_t pos, int line, bool binary, std::string file)
-      : data_(data), pos_(pos), line_(line), binary_(binary), file_(std::move(file)) {}
+      : data_(data), pos_(pos), line_(line), last_line_(line - 1), binary_(binary), file_(std::move(file)) {}
 
   /// Next value of type `t`; `what` names it for the truncation message.
   double Next(PlyType t, const std::string& what) {
@@ -98,8 +98,9 @@ class Body {
       line_ += data_[pos_] == '\n';
       ++pos_;
     }
-    if (pos_ >= data_.size())
-      throw InputError({file_, line_}, StrCat("truncated ascii data: ", what, " is missing"));
+    if (pos_ >= data_.size())  // at the end: name the line of the last value read
+      throw InputError({file_, last_line_}, StrCat("truncated ascii data: ", what, " is missing"));
+    last_line_ = line_;
     const std::size_t start = pos_;
     while (pos_ < data_.size() && !std::isspace(static_cast<unsigned char>(data_[pos_]))) ++pos_;
     const std::string token = data_.substr(start, pos_ - start);
@@ -115,6 +116,7 @@ class Body {
   const std::string& data_;
   std::size_t pos_;
   int line_;
+  int last_line_ = 0;
   bool binary_;
   std::string file_;
 };

@@ -225,7 +225,8 @@ TEST(Synth, MisregistrationInTheTruthIsWhatAlignRigidRecovers) {
     const FilteredCloud f = FilterCloud(rec.frames[0].cloud, box, rec.support);
     const IcpResult icp =
         AlignRigid(f.points, SampleSurface(rec.mesh, 0.001, rec.camera->X_WC.translation()));
-    EXPECT_TRUE(icp.converged);
+    EXPECT_TRUE(icp.converged) << "rms " << icp.rms << " inliers " << icp.inlier_fraction
+                               << " iterations " << icp.iterations << " points " << f.points.size();
     Eigen::Isometry3d E = icp.transform * r.X_cloud_world;
     // Modulo the cylinder's symmetry (rotation about its axis, invisible in a rest scan).
     const Eigen::AngleAxisd aa(E.linear());
