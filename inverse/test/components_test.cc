@@ -222,6 +222,23 @@ TEST(InverseComponents, TheQpLoopRunsInItsOwnThread) {
   EXPECT_LT((p - Vec3(-0.001, 0, 0.0596)).head<2>().norm(), 1e-6);
 }
 
+TEST(InverseComponents, ResetReplaysTheSameRun) {
+  auto scene = core::Scene::LoadString(SceneXml("", "target=\"-0.001 0.0005 0.0596\" weight=\"1 1 0\""),
+                                       "inverse.xml");
+  scene->Init();
+  auto run = [&]() {
+    for (int k = 0; k < 4; ++k) EXPECT_TRUE(scene->Step().ok);
+    return std::make_pair(scene->Find<fem::MechanicalObject>("object/dof")->position.value(),
+                          scene->Find<QPInverseSolver>("control/qp")->lambda.value());
+  };
+  const auto first = run();
+  scene->Reset();
+  EXPECT_EQ(scene->Find<InverseFemSolver>("object/fem")->updates.value(), 0);
+  const auto second = run();
+  EXPECT_EQ(first.first, second.first);
+  EXPECT_EQ(first.second, second.second);
+}
+
 TEST(InverseComponents, EveryFieldHasHelp) {
   ForcePointActuator a;
   PositionEffector e;
