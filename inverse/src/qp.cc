@@ -59,23 +59,18 @@ double MaxAbs(const Eigen::Ref<const Eigen::MatrixXd>& a) {
   return a.size() == 0 ? 0.0 : a.cwiseAbs().maxCoeff();
 }
 
-// The scale a constraint value is compared at: the problem's scale (its largest finite bound,
-// 1 if none) plus the magnitudes at play in this constraint (|c| |x| bounds the rounding).
-double RowScale(double value, double lo, double hi, double cx, double pscale) {
-  double s = std::max(std::abs(value), cx);
-  if (std::isfinite(lo)) s = std::max(s, std::abs(lo));
-  if (std::isfinite(hi)) s = std::max(s, std::abs(hi));
-  return pscale + s;
+// The scale at which a constraint value is compared with one of its bounds: the magnitudes at
+// play (|c| |x|_inf bounds the rounding of c.x). Only that bound counts, so that a huge finite
+// bound on the other side (1e30 standing for "none") does not loosen the check.
+double SideScale(double value, double bound, double cx) {
+  return std::max({std::abs(value), std::abs(bound), cx, std::numeric_limits<double>::min()});
 }
 
-double ProblemScale(const QpProblem& q) {
-  double s = 0;
-  for (const Eigen::VectorXd* v : {&q.lower, &q.upper, &q.row_lower, &q.row_upper}) {
-    for (Eigen::Index i = 0; i < v->size(); ++i) {
-      if (std::isfinite((*v)[i])) s = std::max(s, std::abs((*v)[i]));
-    }
-  }
-  return s > 0 ? s : 1.0;
+// Whether value violates [lo, hi] by more than tol relative (or `floor` absolute, if larger).
+bool Violated(double value, double lo, double hi, double cx, double tol, double floor = 0) {
+  if (value < lo) return lo - value > std::max(tol * SideScale(value, lo, cx), floor);
+  if (value > hi) return value - hi > std::max(tol * SideScale(value, hi, cx), floor);
+  return false;
 }
 
 }  // namespace
@@ -136,7 +131,6 @@ struct Tolerances {
   double neg;     // absolute eigenvalue below which H counts as indefinite
   double gmax;    // |g|_inf
   double hmax;    // |H|_max
-  double pscale;  // the problem's scale for feasibility (largest finite bound, or 1)
 };
 
 // Symmetric eigen-decomposition by cyclic Jacobi rotations (a = V diag(lam) V^T) on the
@@ -199,11 +193,16 @@ class ActiveSet {
     w_.Q.topLeftCorner(n_, n_).setIdentity();
   }
 
-  // Feasibility tolerance of constraint j at x.
-  double FeasTol(int j, double value) const {
-    const double lo = P_.Lower(j), hi = P_.Upper(j);
-    const double cx = j < n_ ? 0.0 : w_.cnorm[j] * MaxAbs(w_.x.head(n_));
-    return tol_.primal * RowScale(value, lo, hi, cx, tol_.pscale);
+  // |c_j| |x|_inf, the rounding scale of c_j . x.
+  double Cx(int j) const { return j < n_ ? 0.0 : w_.cnorm[j] * MaxAbs(w_.x.head(n_)); }
+
+  // Whether constraint j sits at `bound` within tolerance.
+  bool AtBound(int j, double value, double bound) const {
+    return std::abs(value - bound) <= tol_.primal * SideScale(value, bound, Cx(j));
+  }
+
+  bool Feasible(int j) const {
+    return !Violated(P_.Dot(j, w_.x), P_.Lower(j), P_.Upper(j), Cx(j), tol_.primal);
   }
 
   // Appends constraint j at `side` if its normal is independent of the working set; returns
@@ -274,14 +273,13 @@ class ActiveSet {
       if (w_.in_w[j]) return;
       const double lo = P_.Lower(j), hi = P_.Upper(j);
       const double value = P_.Dot(j, w_.x);
-      const double ft = FeasTol(j, value);
       signed char side;
       if (lo == hi) {
-        if (std::abs(value - lo) > ft) return;
+        if (!AtBound(j, value, lo)) return;
         side = kEq;
-      } else if (std::isfinite(lo) && std::abs(value - lo) <= ft && hint <= 0) {
+      } else if (std::isfinite(lo) && AtBound(j, value, lo) && hint <= 0) {
         side = kLo;
-      } else if (std::isfinite(hi) && std::abs(value - hi) <= ft && hint >= 0) {
+      } else if (std::isfinite(hi) && AtBound(j, value, hi) && hint >= 0) {
         side = kHi;
       } else {
         return;
@@ -649,7 +647,6 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
   tol.dual = std::max(100 * rel, 1e-12);
   tol.dep = 1e-11;
   tol.gmax = MaxAbs(problem.gradient);
-  tol.pscale = ProblemScale(problem);
   tol.hmax = hmax;
   tol.rank = 1e-11 * hmax * std::max(1, n);
   tol.neg = 1e-9 * std::max(hmax, 1e-300) * std::max(1, n);
@@ -690,10 +687,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
     }
     const int mode = core.MinimiseOnWorkingSet();
     bool feasible = mode >= 0 && x.allFinite();
-    for (int j = 0; j < n + m && feasible; ++j) {
-      const double value = P.Dot(j, w.x);
-      feasible = RowViolation(value, P.Lower(j), P.Upper(j)) <= core.FeasTol(j, value);
-    }
+    for (int j = 0; j < n + m && feasible; ++j) feasible = core.Feasible(j);
     if (feasible) {
       res.warm_started = true;
       have_start = true;
@@ -712,8 +706,9 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
     for (int i = 0; i < m; ++i) {
       const double value = A.row(i).dot(x);
       const double lo = problem.row_lower[i], hi = problem.row_upper[i];
-      const double s = RowScale(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.pscale);
-      if (RowViolation(value, lo, hi) > tol.primal * s || lo > hi) violated = true;
+      if (lo > hi || Violated(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.primal)) {
+        violated = true;
+      }
     }
     if (violated) {
       int ne = 0;
@@ -775,11 +770,12 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
       for (int i = 0; i < m; ++i) {
         const double value = A.row(i).dot(x);
         const double lo = problem.row_lower[i], hi = problem.row_upper[i];
-        const double s = RowScale(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.pscale);
-        const double threshold = std::max(tol.primal * s, phase1_tol);
-        if (lo > hi || RowViolation(value, lo, hi) > threshold) {
+        // Violations below what phase 1 resolves (its multiplier tolerance) are not significant.
+        const bool significant =
+            Violated(value, lo, hi, A.row(i).norm() * MaxAbs(x), tol.primal, phase1_tol);
+        if (lo > hi || significant) {
           al2[i] = au2[i] = value;
-          relaxed = relaxed || RowViolation(value, lo, hi) > threshold;
+          relaxed = relaxed || significant;
         } else {
           al2[i] = lo;
           au2[i] = hi;
@@ -864,23 +860,27 @@ double KktResidual(const QpProblem& q, const QpResult& r) {
   double ds = std::max({MaxAbs(q.gradient), MaxAbs(Hx), MaxAbs(ATmu),
                         MaxAbs(r.bound_multipliers)});
   if (!(ds > 0)) ds = 1;
-  const double pscale = ProblemScale(q);
   double res = MaxAbs(stat) / ds;
   if (n == 0) res = 0;
   const double xs = n > 0 ? x.cwiseAbs().maxCoeff() : 0.0;
   const bool relaxed = r.status == QpStatus::kInfeasibleRelaxed;
   auto check = [&](double value, double lo, double hi, double mu, double cnorm, bool is_row) {
-    const double ps = RowScale(value, lo, hi, cnorm * xs, pscale);
-    double viol = lo > hi ? std::max(lo - value, value - hi) : RowViolation(value, lo, hi);
+    const double cx = cnorm * xs;
+    const double viol = lo > hi ? std::max(lo - value, value - hi) : RowViolation(value, lo, hi);
     if (is_row && relaxed && viol > 0) return;  // relaxed row: equality at its value
-    res = std::max(res, viol / ps);
+    if (value < lo) res = std::max(res, (lo - value) / SideScale(value, lo, cx));
+    if (value > hi) res = std::max(res, (value - hi) / SideScale(value, hi, cx));
     // Complementarity: a multiplier that is not negligible needs its constraint active; a
     // multiplier on an infinite side is a wrong dual sign.
     const double md = std::abs(mu) * cnorm / ds;
     if (mu > 0) {
-      res = std::max(res, std::isfinite(lo) ? std::min(md, std::abs(value - lo) / ps) : md);
+      res = std::max(res, std::isfinite(lo)
+                              ? std::min(md, std::abs(value - lo) / SideScale(value, lo, cx))
+                              : md);
     } else if (mu < 0) {
-      res = std::max(res, std::isfinite(hi) ? std::min(md, std::abs(hi - value) / ps) : md);
+      res = std::max(res, std::isfinite(hi)
+                              ? std::min(md, std::abs(hi - value) / SideScale(value, hi, cx))
+                              : md);
     }
   };
   for (Eigen::Index i = 0; i < n; ++i) {

@@ -430,6 +430,48 @@ TEST(QpTest, UnreachableTargetGivesTheLeastSquaresOptimum) {
   EXPECT_GT(unreachable, 50);
 }
 
+TEST(QpTest, SiUnitsAndHugeFiniteBoundsStandingForNone) {
+  // Compliances in m/N (1e-3), forces in N with maxForce = 1e30 ("none", as the actuators'
+  // default), strokes in m: the checks are relative to the bound at hand, not to 1e30.
+  std::mt19937 rng(17);
+  QpSolver solver;
+  for (int trial = 0; trial < 40; ++trial) {
+    QpProblem q = InverseLike(rng, 3 + trial % 2, 3, 2.0, trial % 2 ? 1e-3 : 0.0);
+    q.hessian *= 1e-6;  // W_ea in m/N: H in m^2/N^2
+    q.gradient *= 1e-6;
+    q.rows *= 1e-3;     // W_aa in m/N, strokes in m
+    q.row_lower *= 1e-3;
+    q.row_upper *= 1e-3;
+    for (int i = 0; i < q.upper.size(); ++i) {
+      if (i % 2) q.upper[i] = 1e30;
+    }
+    q.row_lower[0] = -1e30;
+    const QpResult r = solver.Solve(q);
+    ASSERT_EQ(r.status, QpStatus::kOptimal) << trial << " " << r.detail;
+    ASSERT_LE(KktResidual(q, r), 1e-9) << trial;
+    ASSERT_LE(r.max_violation, 1e-15) << trial;  // metres: no loosening by the 1e30 bounds
+    QpProblem tight = q;
+    for (int i = 0; i < tight.upper.size(); ++i) tight.upper[i] = std::min(tight.upper[i], 1e3);
+    const Brute b = BruteForce(tight);  // same optimum (forces stay far below 1e3 N)
+    ASSERT_NEAR(r.objective, b.objective, 1e-9 * std::abs(b.objective) + 1e-18) << trial;
+  }
+  // One force, compliance 1e-3 m/N, target 1 mm away, stroke row x 1e-3 <= 0.5 mm: x = 0.5 N.
+  QpProblem q;
+  q.hessian = Eigen::MatrixXd::Constant(1, 1, 1e-6);
+  q.gradient = Eigen::VectorXd::Constant(1, -1e-6);
+  q.lower = Eigen::VectorXd::Zero(1);
+  q.upper = Eigen::VectorXd::Constant(1, 1e30);
+  q.rows = Eigen::MatrixXd::Constant(1, 1, 1e-3);
+  q.row_lower = Eigen::VectorXd::Constant(1, -1e30);
+  q.row_upper = Eigen::VectorXd::Constant(1, 5e-4);
+  const QpResult r = solver.Solve(q);
+  ASSERT_EQ(r.status, QpStatus::kOptimal);
+  EXPECT_NEAR(r.x[0], 0.5, 1e-14);
+  EXPECT_EQ(r.row_active[0], QpActive::kUpper);
+  // Stationarity H x + g - a mu = 0: mu = (1e-6 * 0.5 - 1e-6) / 1e-3 < 0 at the upper value.
+  EXPECT_NEAR(r.row_multipliers[0], (1e-6 * 0.5 - 1e-6) / 1e-3, 1e-15);
+}
+
 TEST(QpTest, SingularHessianAlignedActuators) {
   // Two identical actuator columns: H singular, optimum on a segment; 1-D analytic value.
   // min 1/2 (l0 + l1 - 3)^2, 0 <= l <= 1 -> l0 + l1 = 2 at best, objective 1/2 - 9/2 + ... :
@@ -765,6 +807,7 @@ TEST(QpTest, WarmAndColdAgreeWhenRowsDriftIntoInfeasibility) {
   int relaxed = 0, optimal = 0;
   for (int seq = 0; seq < 10; ++seq) {
     QpProblem q = InverseLike(rng, 4, 3, 1.0, 1e-2);
+    if (seq % 2) q.upper.setConstant(1e30);  // "no force limit", as the actuators' default
     QpSolver warm_solver, cold_solver;
     QpOptions cold_options;
     cold_options.warm_start = false;
