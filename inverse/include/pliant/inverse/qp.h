@@ -39,9 +39,10 @@
 //    objective is minimised among the minimisers (the residual A x - y is unique, so a violated
 //    row becomes an equality at its phase-1 value). Status kInfeasibleRelaxed, max_violation
 //    > 0. KktResidual checks such rows as equalities at their value.
-// Tolerances are relative: feasibility to `tolerance` times the problem's largest finite bound
-// plus the magnitudes in the constraint; multiplier signs and reduced gradients to 100
-// `tolerance` times max(|g|, |H x|), floored at the rounding error 64 eps n max|H| |x|.
+// Tolerances are relative, so units do not matter (N and m/N, or mm): a constraint value v
+// meets its bound b to `tolerance` max(|v|, |b|, |c| |x|_inf) (only the bound at hand counts:
+// a finite 1e30 standing for "no limit" loosens nothing); multiplier signs and reduced
+// gradients to 100 `tolerance` max(|g|, |H x|), floored at the rounding 64 eps n max|H| |x|.
 // Never throws for a numerical reason; a malformed problem (sizes that do not match, NaN or inf
 // in H, g or A, NaN in a bound, lower > upper on a bound, lower = +inf, upper = -inf, an
 // indefinite H met on the way) gives kInvalidProblem and x = 0 with a message in `detail`.
@@ -131,8 +132,8 @@ class QpSolver {
 };
 
 /// The KKT residual of a result, scaled, the largest of: stationarity |H x + g - A^T mu_r -
-/// mu_b|_inf / max(|g|, |H x|, |A^T mu_r|, |mu_b|); primal violation / (largest finite bound +
-/// the constraint's magnitudes); complementarity min(|mu| |c| / that dual scale, slack / that
+/// mu_b|_inf / max(|g|, |H x|, |A^T mu_r|, |mu_b|); violation of a bound b by v, over
+/// max(|v|, |b|, |c| |x|_inf); complementarity min(|mu| |c| / that dual scale, slack / that
 /// primal scale); a multiplier on an infinite side (wrong dual sign). Rows of a
 /// kInfeasibleRelaxed result that are violated count as equalities at their value. For tests
 /// and for reporting; infinity if the sizes of result and problem do not match.
