@@ -279,7 +279,8 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   //    shrinks to 4x the RMS (not below 1 mm), so partial-view pairs do not bias the fit,
   //  - a weak Tikhonov prior towards the identity (the misregistration is small), which fixes
   //    the directions the shape does not observe (rotation about a cylinder's axis) instead of
-  //    letting them drift; it is 1e-3 of the data's weight, so observed directions move < 0.1 %.
+  //    letting them drift; it is 1e-3 of the data's weight, so observed directions move ~1 %
+  //    of the misregistration at most (0.03 deg of 3 deg on the box test).
   pcl::KdTreeFLANN<pcl::PointXYZ> full_tree;
   full_tree.setInputCloud(tgt_pcl);
   std::vector<Vec3> normals;
