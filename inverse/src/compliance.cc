@@ -83,4 +83,50 @@ bool QuasiStaticLinearization::Update(const Eigen::VectorXd& x, const Constraint
   return true;
 }
 
+ImplicitEulerLinearization::ImplicitEulerLinearization(fem::SoftBody& body,
+                                                       const fem::ImplicitEulerOptions& options)
+    : body_(body), options_(options), a_(body.MakeMatrix()) {
+  cholmod_.Analyze(a_);
+  f_.resize(body.num_dofs());
+  kv_.resize(body.num_dofs());
+}
+
+bool ImplicitEulerLinearization::Update(const fem::SoftBodyState& state,
+                                        const ConstraintRows& actuators,
+                                        const ConstraintRows& effectors, ComplianceBlocks* out) {
+  out->valid = false;
+  const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
+  // As fem::ImplicitEulerSolver::Step: a = h (h + ak) K in the force pass, then + (1 + h am) M.
+  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_);
+  a_.Multiply(state.v, kv_);
+  b_ = h * f_ - kv_ - (h * am) * body_.mass().cwiseProduct(state.v);
+  body_.ProjectFixed(b_);
+  body_.FinishSystem(1 + h * am, a_);
+  if (!cholmod_.Factorize(a_)) return false;
+  cholmod_.Solve(b_, dv_free_);
+  body_.ProjectFixed(dv_free_);
+  y_.resize(body_.num_dofs(), actuators.size());
+  ComputeComplianceBlocks(cholmod_, body_.fixed_dofs(), actuators, effectors, h * h, y_,
+                          out->w_aa, out->w_ea);
+  y_ /= h * h;  // keep Y = A^-1 H_a^T for Step
+  const Eigen::VectorXd x_free = state.x + h * (state.v + dv_free_);
+  out->actuator_free = actuators.Evaluate(x_free);
+  out->effector_free = effectors.Evaluate(x_free);
+  out->actuator_now = actuators.Evaluate(state.x);
+  out->effector_now = effectors.Evaluate(state.x);
+  out->lambda = Eigen::VectorXd::Zero(actuators.size());
+  out->valid = true;
+  return true;
+}
+
+void ImplicitEulerLinearization::Step(const Eigen::VectorXd& lambda,
+                                      fem::SoftBodyState& state) const {
+  const double h = options_.dt;
+  Eigen::VectorXd dv = dv_free_ + h * (y_ * lambda);
+  body_.ProjectFixed(dv);
+  state.v += dv;
+  state.x += h * state.v;
+  state.time += h;
+}
+
 }  // namespace pliant::inverse

@@ -146,3 +146,52 @@ TEST(Compliance, AFreeBodyIsReportedNotThrown) {
 
 }  // namespace
 }  // namespace pliant::inverse
+
+namespace pliant::inverse {
+namespace {
+
+TEST(Compliance, ImplicitEulerStepIsLinearInTheForcesAndMatchesTheFemSolver) {
+  // The dynamic W = h^2 H A^-1 H^T: the prediction W lambda + delta_free is the implicit-Euler
+  // step with the forces (to round-off), and that step is fem::ImplicitEulerSolver's.
+  testing::Block b;
+  fem::ImplicitEulerOptions o;
+  o.dt = 0.01;
+  o.rayleigh_mass = 0.1;
+  o.rayleigh_stiffness = 0.05;
+  o.linear_solver = fem::LinearSolverKind::kCholmod;
+  fem::SoftBodyState s = b.body->RestState();
+  b.body->SetGravity(fem::Vec3(0, 0, -9.81));
+  {  // move a little first, so that v != 0 and K is not the rest one
+    fem::ImplicitEulerSolver warm(*b.body, o);
+    for (int i = 0; i < 5; ++i) warm.Step(s);
+  }
+  ImplicitEulerLinearization lin(*b.body, o);
+  ComplianceBlocks c;
+  ASSERT_TRUE(lin.Update(s, b.actuators, b.effectors, &c));
+  const Eigen::VectorXd lambda = Eigen::Vector3d(0.3, 0.1, 0.2);
+  fem::SoftBodyState mine = s;
+  lin.Step(lambda, mine);
+  // The FEM solver's step with the same forces as point loads.
+  std::vector<fem::PointForce> loads;
+  for (int i = 0; i < 3; ++i) b.actuators.rows[i].AppendForces(lambda[i], loads);
+  b.body->SetPointForces(loads);
+  fem::SoftBodyState ref = s;
+  fem::ImplicitEulerSolver solver(*b.body, o);
+  solver.Step(ref);
+  const double motion = (ref.x - s.x).norm();
+  EXPECT_GT(motion, 1e-5);
+  EXPECT_LT((mine.x - ref.x).norm(), 1e-10 * motion);
+  EXPECT_LT((mine.v - ref.v).norm(), 1e-10 * ref.v.norm());
+  EXPECT_LT((c.w_ea * lambda + c.effector_free - b.effectors.Evaluate(ref.x)).norm(), 1e-10 * motion);
+  EXPECT_LT((c.w_aa * lambda + c.actuator_free - b.actuators.Evaluate(ref.x)).norm(), 1e-10 * motion);
+  // Symmetric, positive definite, and much stiffer than the static compliance (inertia).
+  EXPECT_LT((c.w_aa - c.w_aa.transpose()).norm(), 1e-13 * c.w_aa.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(c.w_aa).eigenvalues().minCoeff(), 0.0);
+  QuasiStaticLinearization statics(*b.body, fem::TangentKind::kCorotational);
+  ComplianceBlocks cs;
+  ASSERT_TRUE(statics.Update(s.x, b.actuators, b.effectors, Eigen::VectorXd::Zero(3), &cs));
+  EXPECT_LT(c.w_aa(0, 0), cs.w_aa(0, 0));
+}
+
+}  // namespace
+}  // namespace pliant::inverse

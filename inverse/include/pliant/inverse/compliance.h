@@ -24,6 +24,7 @@
 #include <Eigen/Core>
 
 #include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/implicit_euler.h"
 #include "pliant/fem/linear_solvers.h"
 #include "pliant/fem/soft_body.h"
 #include "pliant/inverse/constraint_rows.h"
@@ -77,6 +78,34 @@ class QuasiStaticLinearization {
   Eigen::VectorXd f_, dx_, x_free_;
   Eigen::MatrixXd y_;
   LinearizationTimings timings_;
+};
+
+/// The dynamic case (eq. 5 with h = dt): one implicit-Euler step of fem::ImplicitEulerSolver
+/// (same matrix, right-hand side and Rayleigh damping, CHOLMOD) split into its free part and the
+/// response to the actuator forces acting during the step:
+///   A = (1 + h a_m) M + h (h + a_k) K(x),  b = h f(x, v) - h (h + a_k) K v - h a_m M v,
+///   dv = A^-1 (b + h H_a^T lambda),  x' = x + h (v + dv),
+/// so that H x' = W lambda + delta_free exactly (the step is linear in lambda), with
+///   W = h^2 H A^-1 H^T,  delta_free = H (x + h (v + A^-1 b)).
+/// The body's loads must not include the actuators. Library only (the components are static).
+class ImplicitEulerLinearization {
+ public:
+  ImplicitEulerLinearization(fem::SoftBody& body, const fem::ImplicitEulerOptions& options);
+  /// Assembles and factorises A at `state`, computes W and delta_free. False (out->valid
+  /// false) when A cannot be factorised. No throw.
+  bool Update(const fem::SoftBodyState& state, const ConstraintRows& actuators,
+              const ConstraintRows& effectors, ComplianceBlocks* out);
+  /// Completes the step of the last Update with the forces lambda (no further solve):
+  /// dv = dv_free + h Y lambda, Y = A^-1 H_a^T. `state` must be the one given to Update.
+  void Step(const Eigen::VectorXd& lambda, fem::SoftBodyState& state) const;
+
+ private:
+  fem::SoftBody& body_;
+  fem::ImplicitEulerOptions options_;
+  fem::BlockSparseMatrix a_;
+  fem::CholmodSolver cholmod_;
+  Eigen::VectorXd f_, b_, kv_, dv_free_;
+  Eigen::MatrixXd y_;
 };
 
 }  // namespace pliant::inverse
