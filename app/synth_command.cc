@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <utility>
+#include <vector>
 
 #include "commands.h"
 #include "pliant/calibration/synth.h"
@@ -77,7 +79,25 @@ int RunSynth(const SynthArgs& a) {
     o.forces = {0.0};
     for (int i = 1; i <= k; ++i) o.forces.push_back(fmax * i / k);
   }
-  calibration::ValidateSynthOptions(o, SourceLocation{a.config.empty() ? "pliant synth" : a.config});
+  try {
+    calibration::ValidateSynthOptions(o, SourceLocation{a.config.empty() ? "pliant synth" : a.config});
+  } catch (const core::InputError& e) {
+    // Name the flag when a flag set the bad value (the config file otherwise).
+    static const std::pair<const char*, const char*> kFlags[] = {
+        {"young_modulus", "--E"},          {"poisson_ratio", "--nu"},
+        {"noise_at_0_6m", "--noise"},      {"element_size", "--element-size"},
+        {"quantisation", "--quantisation"}, {"outlier_fraction", "--outliers"},
+        {"density", "--density"},          {"camera_distance", "--distance"},
+        {"misregistration_mm", "--misregistration-mm"},
+        {"misregistration_deg", "--misregistration-deg"}};
+    const std::vector<double> given = {a.young_modulus, a.poisson_ratio, a.noise, a.element_size,
+                                       a.quantisation, a.outliers, a.density, a.distance,
+                                       a.misregistration_mm, a.misregistration_deg};
+    for (std::size_t i = 0; i < given.size(); ++i)
+      if (!std::isnan(given[i]) && e.message().rfind(kFlags[i].first, 0) == 0)
+        throw core::InputError({kFlags[i].second}, e.message());
+    throw;
+  }
   PLIANT_CHECK_INPUT(!a.out.empty(), SourceLocation{"--out"}, "an output directory is required");
 
   if (!a.quiet)
