@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <regex>
@@ -237,6 +238,38 @@ TEST(InverseComponents, ResetReplaysTheSameRun) {
   const auto second = run();
   EXPECT_EQ(first.first, second.first);
   EXPECT_EQ(first.second, second.second);
+}
+
+TEST(InverseComponents, TrajectoryFromACsvBesideTheScene) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "pliant_inverse_traj";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "goal.csv") << "t,x,y,z\n0, 0 0 0.06\n1, 0.002 0 0.05\n";
+  const std::string xml = R"(<?xml version="1.0"?>
+<Node name="root" dt="0.25">
+  <RequiredPlugin name="inverse"/>
+  <TargetTrajectory name="trajectory" filename="goal.csv"/>
+  <TargetTrajectory name="missing" filename="nope.csv"/>
+</Node>
+)";
+  try {
+    auto scene = core::Scene::LoadString(xml, (dir / "scene.xml").string(), dir.string());
+    scene->Init();
+    FAIL() << "expected InputError";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("scene.xml:5: error: TargetTrajectory '/missing': "
+                                         "filename: cannot read"),
+              std::string::npos)
+        << e.what();
+  }
+  std::string ok = xml;
+  const std::string missing = "  <TargetTrajectory name=\"missing\" filename=\"nope.csv\"/>\n";
+  ok.erase(ok.find(missing), missing.size());
+  auto scene = core::Scene::LoadString(ok, (dir / "scene.xml").string(), dir.string());
+  scene->Init();
+  auto* t = scene->Find<TargetTrajectory>("trajectory");
+  EXPECT_TRUE(t->position.value()[0].isApprox(Vec3(0, 0, 0.06)));
+  scene->Step();  // the target at the end of the step, t = 0.25
+  EXPECT_TRUE(t->position.value()[0].isApprox(Vec3(0.0005, 0, 0.0575)));
 }
 
 TEST(InverseComponents, EveryFieldHasHelp) {
