@@ -153,8 +153,11 @@ TEST(Elasticity, CylinderPressedOnTable) {
     const double depth = MaxPenetration(plane, state.x);
     EXPECT_GT(depth, load / (49 * k));
     EXPECT_LT(depth, 0.25 * load / k);
-    for (int i = 0; i < body.num_nodes(); ++i)
-      if (mesh.points[i].z() > 0.2) EXPECT_GT(state.x[3 * i + 2], 0);
+    for (int i = 0; i < body.num_nodes(); ++i) {
+      if (mesh.points[i].z() > 0.2) {
+        EXPECT_GT(state.x[3 * i + 2], 0);
+      }
+    }
     std::printf("%s: %d Newton iterations, max depth %.3e (load/k = %.1e), contact nodes %d\n",
                 std::string(FemMethodName(method)).c_str(), r.iterations, depth, load / k,
                 body.num_contacts());
