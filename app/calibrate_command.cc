@@ -32,6 +32,8 @@ struct CalibrateArgs {
   double ftol = 1e-7;
   double voxel = 0.0;
   bool no_align = false;
+  bool point_to_point = false;
+  int refine = 4;
   bool no_pictures = false;
   bool quiet = false;
 };
@@ -76,6 +78,10 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.ftol_rel = a.ftol;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
+  PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
+                     a.refine, " must be in [1, 16]");
+  o.refine = a.refine;
+  o.point_to_plane = !a.point_to_point;
   const bool tty = isatty(STDERR_FILENO);
   if (!a.quiet) {
     o.log = [](const std::string& s) { std::cerr << "calibrate: " << s << "\n"; };
@@ -147,6 +153,10 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)");
   cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction");
   cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
+  cmd->add_option("--refine", args->refine,
+                  "X_V: visible surface subdivided k times (1: the visible vertices, the paper)");
+  cmd->add_flag("--point-to-point", args->point_to_point,
+                "First term of eq. (4) point to point, as the paper (default: point to plane)");
   cmd->add_flag("--no-align", args->no_align, "Trust the recording's registration (no ICP)");
   cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
   cmd->add_flag("--quiet", args->quiet, "No progress and no summary");

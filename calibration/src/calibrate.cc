@@ -60,8 +60,23 @@ class RefinedSurface {
         edges.insert({std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])});
     edges_.assign(edges.begin(), edges.end());
   }
+  /// With `normals` (#V unit vertex normals) given, `out_normals` gets the interpolated,
+  /// renormalised normal of each point.
   std::vector<Eigen::Vector3d> Points(const std::vector<Eigen::Vector3d>& x,
-                                      const std::vector<bool>& visible) const {
+                                      const std::vector<bool>& visible,
+                                      const std::vector<Eigen::Vector3d>* normals = nullptr,
+                                      std::vector<Eigen::Vector3d>* out_normals = nullptr) const {
+    std::vector<Eigen::Vector3d> out = Interpolate(x, visible);
+    if (normals && out_normals) {
+      *out_normals = Interpolate(*normals, visible);
+      for (auto& n : *out_normals) n.normalize();
+    }
+    return out;
+  }
+
+ private:
+  std::vector<Eigen::Vector3d> Interpolate(const std::vector<Eigen::Vector3d>& x,
+                                           const std::vector<bool>& visible) const {
     std::vector<Eigen::Vector3d> out;
     for (std::size_t i = 0; i < x.size(); ++i)
       if (visible[i]) out.push_back(x[i]);
@@ -87,7 +102,6 @@ class RefinedSurface {
     return out;
   }
 
- private:
   std::vector<fem::Triangle> triangles_;
   std::vector<std::pair<int, int>> edges_;
   int k_;
@@ -206,7 +220,12 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   PressSimulation sim(rec, loaded, template_xml, options.template_name, options.template_dir,
                       fit, options.sets);
   std::vector<PointTree> trees;
-  for (int f : loaded) trees.emplace_back(filtered[f]);
+  std::vector<std::vector<Eigen::Vector3d>> normals;
+  for (int f : loaded) {
+    trees.emplace_back(filtered[f]);
+    normals.push_back(options.point_to_plane ? trees.back().EstimateNormals(options.normal_neighbours)
+                                             : std::vector<Eigen::Vector3d>{});
+  }
   std::optional<VisibilityRenderer> view;
   if (rec.camera)
     view.emplace(*rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
@@ -249,9 +268,15 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       }
       result.visibility_seconds += Seconds(t0);
       t0 = std::chrono::steady_clock::now();
-      last_res.push_back(ChamferError(refined.Points(s.positions, vis),
-                                      refined.Points(s.positions, loose), trees[k],
-                                      options.alpha));
+      std::vector<Eigen::Vector3d> vertex_normals, y_normals;
+      if (options.point_to_plane) vertex_normals = fem::VertexNormals(s.positions, boundary);
+      const std::vector<Eigen::Vector3d> model_y =
+          refined.Points(s.positions, loose, options.point_to_plane ? &vertex_normals : nullptr,
+                         &y_normals);
+      last_res.push_back(ChamferError(refined.Points(s.positions, vis), model_y, trees[k],
+                                      options.alpha,
+                                      options.point_to_plane ? &normals[k] : nullptr,
+                                      options.point_to_plane ? &y_normals : nullptr));
       result.error_seconds += Seconds(t0);
       last_vis.push_back(std::move(vis));
       total += last_res.back().error;

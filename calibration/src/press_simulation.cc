@@ -261,6 +261,13 @@ Eigen::VectorXd PressSimulation::TemplateValues() const { return template_values
 
 void PressSimulation::SetParameters(const Eigen::VectorXd& values) {
   PLIANT_ASSERT(values.size() == static_cast<int>(parameters_.size()));
+  // Warm start only after a small step: from far away, Newton may reach another equilibrium
+  // (e.g. with elements inverted under the load), and the error would depend on the path.
+  Eigen::VectorXd u(values.size());
+  for (int k = 0; k < u.size(); ++k) u[k] = parameters_[k].ToUnit(values[k]);
+  cold_start_ = last_unit_.size() != u.size() ||
+                (u - last_unit_).lpNorm<Eigen::Infinity>() > warm_start_radius_;
+  last_unit_ = u;
   for (auto& scene : scenes_) {
     for (std::size_t k = 0; k < parameters_.size(); ++k) {
       core::BaseField* field = scene->FindField(parameters_[k].path);
@@ -277,7 +284,7 @@ std::vector<FrameSimulation> PressSimulation::Simulate() {
   for (auto& scene : scenes_) {
     auto* solver = scene->Find<CalibrationSolver>("object/solver");
     auto* dof = scene->Find<fem::MechanicalObject>("object/dof");
-    if (!solver->valid()) {  // the last solve failed: start again from the rest shape
+    if (!solver->valid() || cold_start_) {  // from the rest shape
       solver->SetValid();
       dof->position.set(scene->Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
     }

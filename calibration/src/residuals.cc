@@ -1,5 +1,7 @@
 #include "pliant/calibration/residuals.h"
 
+#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nanoflann.hpp>
@@ -56,6 +58,28 @@ int PointTree::Nearest(const Eigen::Vector3d& query, double* squared_distance) c
 }
 
 const std::vector<Eigen::Vector3d>& PointTree::points() const { return impl_->points; }
+
+std::vector<Eigen::Vector3d> PointTree::EstimateNormals(int k) const {
+  const auto& p = impl_->points;
+  std::vector<Eigen::Vector3d> n(p.size(), Eigen::Vector3d::UnitZ());
+  if (p.size() < 3) return n;
+  const std::size_t kk = std::min<std::size_t>(std::max(k, 3), p.size());
+  std::vector<std::size_t> idx(kk);
+  std::vector<double> d2(kk);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    nanoflann::KNNResultSet<double, std::size_t> result(kk);
+    result.init(idx.data(), d2.data());
+    impl_->tree->findNeighbors(result, p[i].data(), nanoflann::SearchParams());
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (std::size_t j = 0; j < kk; ++j) mean += p[idx[j]];
+    mean /= static_cast<double>(kk);
+    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+    for (std::size_t j = 0; j < kk; ++j) c += (p[idx[j]] - mean) * (p[idx[j]] - mean).transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
+    n[i] = eig.eigenvectors().col(0).normalized();
+  }
+  return n;
+}
 bool PointTree::empty() const { return impl_->points.empty(); }
 
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& visible,
@@ -99,7 +123,8 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vec
 
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
                            const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
-                           double alpha) {
+                           double alpha, const std::vector<Eigen::Vector3d>* cloud_normals,
+                           const std::vector<Eigen::Vector3d>* model_y_normals) {
   ChamferResult r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.n_visible = static_cast<int>(model_x.size());
@@ -114,7 +139,11 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
   r.vertex_residual.resize(model_x.size());
   for (std::size_t i = 0; i < model_x.size(); ++i) {
     double d2 = 0;
-    cloud.Nearest(model_x[i], &d2);
+    const int j = cloud.Nearest(model_x[i], &d2);
+    if (cloud_normals) {
+      const double d = (*cloud_normals)[j].dot(model_x[i] - cloud.points()[j]);
+      d2 = d * d;
+    }
     sx += d2;
     r.vertex_residual[i] = std::sqrt(d2);
   }
@@ -123,7 +152,11 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
   r.cloud_residual.resize(cloud.points().size());
   for (std::size_t j = 0; j < cloud.points().size(); ++j) {
     double d2 = 0;
-    tree.Nearest(cloud.points()[j], &d2);
+    const int i = tree.Nearest(cloud.points()[j], &d2);
+    if (model_y_normals) {
+      const double d = (*model_y_normals)[i].dot(cloud.points()[j] - model_y[i]);
+      d2 = d * d;
+    }
     sy += d2;
     r.cloud_residual[j] = std::sqrt(d2);
   }

@@ -52,6 +52,11 @@ struct CalibrationOptions {
   /// centimetres apart, so NN_XV(y) measures the mesh spacing more than the fit: k = 4 brings
   /// it below the depth noise.
   int refine = 4;
+  /// First term of eq. (4) as the point-to-plane distance to the nearest cloud point's
+  /// tangent plane (normals from `normal_neighbours` neighbours), see residuals.h; false: the
+  /// paper's point-to-point distance.
+  bool point_to_plane = true;
+  int normal_neighbours = 20;
   NelderMeadOptions optimizer;
   CloudFilterOptions filter;
   IcpOptions icp;

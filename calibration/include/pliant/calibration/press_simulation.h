@@ -87,7 +87,12 @@ class PressSimulation {
   ~PressSimulation();
 
   /// Sets the fitted fields to `values` (physical units, one per parameter) in every scene.
+  /// The next Simulate warm-starts from the last equilibrium if the unit-cube step from the
+  /// last values is at most `warm_start_radius` (max norm), else starts from the rest shape:
+  /// from far away Newton may reach another equilibrium (elements inverted under a point
+  /// load), which would make the error depend on the evaluation order.
   void SetParameters(const Eigen::VectorXd& values);
+  void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons.
   std::vector<FrameSimulation> Simulate();
 
@@ -104,6 +109,9 @@ class PressSimulation {
   std::vector<std::unique_ptr<core::Scene>> scenes_;
   SupportAnchors anchors_;
   Eigen::VectorXd template_values_;
+  Eigen::VectorXd last_unit_;
+  double warm_start_radius_ = 0.02;
+  bool cold_start_ = true;
 };
 
 /// The template text with `path.field` attributes set to `values` (attributes added where the

@@ -27,6 +27,9 @@ class PointTree {
   int Nearest(const Eigen::Vector3d& query, double* squared_distance) const;
   const std::vector<Eigen::Vector3d>& points() const;
   bool empty() const;
+  /// Unit normals of the points by PCA of their k nearest neighbours (the eigenvector of the
+  /// smallest eigenvalue of the neighbourhood covariance; sign arbitrary).
+  std::vector<Eigen::Vector3d> EstimateNormals(int k) const;
 
  private:
   struct Impl;
@@ -53,8 +56,14 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vec
 /// The same with two model point sets: `model_x` for the first term (the points the camera
 /// must have seen) and `model_y` for NN_XV of the second (the points a cloud point may lie on;
 /// a superset, e.g. without the grazing-angle cut). vertex_residual is over `model_x`.
+/// `cloud_normals` (optional, #Y): the first term then uses the point-to-plane distance
+/// |n_y . (x - y)| to the nearest cloud point y instead of |x - y|, which removes the bias of
+/// the cloud's sampling (a noise-free cloud sampled every millimetre leaves |x - y| ~ 0.5 mm
+/// everywhere, and its minimum is not at the true shape). `model_y_normals` (optional, one
+/// per model_y point) does the same for the second term: |n_x . (y - x)| to the nearest x.
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
                            const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
-                           double alpha);
+                           double alpha, const std::vector<Eigen::Vector3d>* cloud_normals = nullptr,
+                           const std::vector<Eigen::Vector3d>* model_y_normals = nullptr);
 
 }  // namespace pliant::calibration

@@ -1,0 +1,167 @@
+// The whole calibration on a recording made from the same template (known E, nu, a rigid
+// misregistration of the clouds, dense samples of the visible surface): exact recovery; the
+// refusal of a recording with nothing to fit; and the outputs.
+#include "pliant/calibration/calibrate.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "pliant/calibration/visibility.h"
+#include "pliant/fem/mesh_io.h"
+#include "pliant/fem/mesh_topology.h"
+#include "pliant/fem/regular_grid.h"
+#include "pliant/render/camera.h"
+
+namespace pliant::calibration {
+namespace {
+
+const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
+
+struct Truth {
+  double e = 8000, nu = 0.35;
+  Eigen::Isometry3d misregistration = Eigen::Isometry3d::Identity();
+};
+
+// A 6 x 5 x 5 cm box on the table, two loaded frames, seen from 0.5 m.
+Recording MakeRecording(const std::filesystem::path& dir, const Truth& truth) {
+  std::filesystem::create_directories(dir);
+  Recording r;
+  r.dir = dir;
+  r.mesh = fem::MakeRegularGridTetMesh({7, 6, 6}, {-0.03, -0.025, 0}, {0.03, 0.025, 0.05});
+  r.mesh_file = dir / "object.msh";
+  fem::WriteGmshMesh(r.mesh, r.mesh_file);
+  r.support = Support{};
+  r.gravity = {0, 0, -9.81};
+  CameraInfo cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.fx = cam.fy = 525;
+  cam.cx = 319.5;
+  cam.cy = 239.5;
+  const Eigen::Vector3d target(0, 0, 0.025);
+  const Eigen::Vector3d eye =
+      target + 0.5 * Eigen::Vector3d(std::cos(0.7) * 0.8, -std::cos(0.7) * 0.6, std::sin(0.7));
+  cam.X_WC = render::Camera::LookAt({525, 525, 319.5, 239.5, 640, 480}, eye, target).X_WC();
+  r.camera = cam;
+  int node = 0;
+  double best = 1e9;
+  for (int i = 0; i < static_cast<int>(r.mesh.points.size()); ++i) {
+    const double d = (r.mesh.points[i] - Eigen::Vector3d(0.01, 0.005, 0.05)).norm();
+    if (d < best) best = d, node = i;
+  }
+  r.frames.resize(3);
+  r.frames[0].name = "rest";
+  for (int k = 1; k <= 2; ++k) {
+    r.frames[k].name = "press-" + std::to_string(k);
+    r.frames[k].time = 10.0 * k;
+    PointLoad l;
+    l.node = node;
+    l.node_tag = node + 1;
+    l.point = r.mesh.points[node];
+    l.force = {0, 0, -0.6 * k};
+    r.frames[k].loads = {l};
+  }
+  PressSimulation sim(r, {1, 2}, DefaultPressTemplate(), "press.xml", dir.string(),
+                      DefaultFitParameters());
+  Eigen::VectorXd v(2);
+  v << truth.e, truth.nu;
+  sim.SetParameters(v);
+  const auto sims = sim.Simulate();
+  const auto boundary = fem::ExtractBoundary(r.mesh).triangles;
+  VisibilityRenderer view(cam, cam.X_WC, boundary);
+  for (int k = 0; k < 3; ++k) {
+    const auto& x = k == 0 ? r.mesh.points : sims[k - 1].positions;
+    Cloud c = SampleSurface(x, boundary, view.Visible(x), 20000, 11 + k);
+    for (auto& p : c) p = truth.misregistration * p;
+    r.frames[k].cloud = std::move(c);
+    r.frames[k].cloud_file = dir / (r.frames[k].name + ".ply");
+  }
+  return r;
+}
+
+TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
+  Truth truth;
+  truth.misregistration =
+      Eigen::Translation3d(0.002, -0.001, 0.0015) *
+      Eigen::AngleAxisd(1.0 * M_PI / 180, Eigen::Vector3d(1, 2, 0.5).normalized());
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "exact";
+  const Recording rec = MakeRecording(dir, truth);
+  CalibrationOptions o;
+  o.optimizer.starts = 1;
+  o.optimizer.xtol_abs = 1e-6;
+  o.optimizer.ftol_rel = 1e-12;
+  o.optimizer.max_evaluations = 150;
+  const CalibrationResult r = Calibrate(rec, o);
+  ASSERT_EQ(r.parameters.size(), 2u);
+  // Not to 1e-3: the cloud's PCA normals are wrong within a neighbourhood of the box's edges,
+  // which leaves a 0.2 mm residual at the truth and biases nu (docs/calibration.md).
+  EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 5e-3);
+  EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.012);
+  // The misregistration was undone: T ~ M^-1.
+  const Eigen::Isometry3d residual = r.cloud_to_model * truth.misregistration;
+  EXPECT_LT(residual.translation().norm(), 2e-4);
+  EXPECT_LT(Eigen::AngleAxisd(residual.rotation()).angle(), 0.1 * M_PI / 180);
+  EXPECT_TRUE(r.icp.converged);
+  // Noise-free samples: tiny noise, a residual far below a millimetre, identifiable.
+  EXPECT_LT(r.noise_sigma, 2e-4);
+  EXPECT_LT(std::sqrt(r.error), 3e-4);
+  for (const auto& p : r.parameters) EXPECT_TRUE(p.identifiable) << p.note;
+  ASSERT_EQ(r.frames.size(), 2u);
+  for (const auto& f : r.frames) EXPECT_EQ(f.solver_status, "converged");
+  // The trace has the paper's three curves, ordered, ending on the optimum.
+  ASSERT_FALSE(r.optimizer.trace.empty());
+  for (const auto& row : r.optimizer.trace) {
+    EXPECT_LE(row.best, row.intermediate);
+    EXPECT_LE(row.intermediate, row.worst);
+  }
+  EXPECT_NEAR(r.optimizer.trace.back().best, r.optimizer.value, 1e-18);
+
+  // Outputs.
+  const auto out = dir / "out";
+  WriteCalibrationOutputs(rec, o, r, out, true);
+  for (const char* f : {"result.json", "trace.csv", "convergence.png", "calibrated.xml",
+                        "frame-press-1.png", "frame-press-2.png", "residuals-press-1.csv"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  std::ifstream in(out / "result.json");
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parameters"][0]["field"], "object/fem.youngModulus");
+  EXPECT_NEAR(j["parameters"][0]["value"].get<double>(), r.parameters[0].value, 1e-9);
+  EXPECT_EQ(j["frames"].size(), 2u);
+  // calibrated.xml is a scene with the fitted values and this recording's mesh.
+  auto scene = core::Scene::LoadFile((out / "calibrated.xml").string());
+  scene->Init();
+  EXPECT_EQ(scene->FindField("object/fem.youngModulus")->ValueString(),
+            core::FormatDouble(r.parameters[0].value));
+  EXPECT_EQ(scene->FindField("object/loader.filename")->ValueString(), rec.mesh_file.string());
+}
+
+TEST(Calibrate, RefusesARecordingWithNothingToFit) {
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "none";
+  Recording rec = MakeRecording(dir, Truth{});
+  rec.frames.resize(1);  // the rest scan only
+  try {
+    Calibrate(rec, {});
+    FAIL() << "accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("recording.json: error: frames: no frame has both "
+                                         "loads and a cloud"),
+              std::string::npos)
+        << e.what();
+  }
+  // No support: the press model cannot hold the object.
+  rec = MakeRecording(dir, Truth{});
+  rec.support.reset();
+  try {
+    Calibrate(rec, {});
+    FAIL() << "accepted";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("world.support"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace pliant::calibration
