@@ -396,7 +396,9 @@ class ActiveSet {
     // Consecutive unblocked Newton steps on the same working set: one lands on the minimiser up
     // to rounding; a few more refine it when the reduced Hessian is ill-conditioned.
     int full_steps = minimised ? 1 : 0;
-    for (int guard = 0; guard < 4 * max_iterations + 16; ++guard) {
+    // Each working-set change is followed by at most 3 Newton steps before the next change.
+    const long long passes = 5LL * max_iterations + 16;
+    for (long long guard = 0; guard < passes; ++guard) {
       double lmin = 0;
       const int mode = ComputeStep(&lmin);
       if (mode < 0) {
@@ -804,6 +806,7 @@ void QpSolver::Solve(const QpProblem& problem, const QpOptions& options, QpResul
   res.status = status;
   if (status == QpStatus::kOptimal && relaxed) res.status = QpStatus::kInfeasibleRelaxed;
   res.iterations = iterations;
+  if (status == QpStatus::kInvalidProblem) x.setZero();  // an indefinite H met on the way
   res.x = x;
   res.bound_multipliers.setZero(n);
   res.row_multipliers.setZero(m);

@@ -705,6 +705,27 @@ TEST(QpTest, LinearProgramInABoxEndsAtTheVertex) {
   }
 }
 
+TEST(QpTest, BealesCyclingLinearProgram) {
+  // Beale's example, on which the simplex method with Dantzig's rule cycles from the degenerate
+  // start x = 0 (all bounds and both rows active there). Optimum x = (1, 0, 1, 0), value -5/4.
+  QpProblem q;
+  q.hessian = Eigen::MatrixXd::Zero(4, 4);
+  q.gradient = Eigen::Vector4d(-0.75, 20, -0.5, 6);
+  q.lower = Eigen::Vector4d::Zero();
+  q.upper = Eigen::Vector4d(kInf, kInf, 1, kInf);
+  q.rows.resize(2, 4);
+  q.rows << 0.25, -8, -1, 9, 0.5, -12, -0.5, 3;
+  q.row_lower = Eigen::Vector2d::Constant(-kInf);
+  q.row_upper = Eigen::Vector2d::Zero();
+  QpSolver solver;
+  const QpResult r = solver.Solve(q);
+  ASSERT_EQ(r.status, QpStatus::kOptimal) << r.detail;
+  EXPECT_NEAR(r.objective, -1.25, 1e-14);
+  EXPECT_NEAR((r.x - Eigen::Vector4d(1, 0, 1, 0)).norm(), 0, 1e-14);
+  EXPECT_LE(KktResidual(q, r), 1e-14);
+  EXPECT_LT(r.iterations, 20);
+}
+
 TEST(QpTest, UnboundedIsReported) {
   QpSolver solver;
   // H = 0, g = (1, -1): x1 -> +inf decreases without end (x0 >= 0 bounded).
@@ -888,6 +909,7 @@ TEST(QpTest, IndefiniteHessianIsRefused) {
   const QpResult r = solver.Solve(q);
   EXPECT_EQ(r.status, QpStatus::kInvalidProblem);
   EXPECT_NE(r.detail.find("not positive semidefinite"), std::string::npos) << r.detail;
+  EXPECT_TRUE(r.x.isZero());
 }
 
 TEST(QpTest, InvalidInputIsRefusedWithDetail) {
