@@ -120,6 +120,34 @@ TEST(Compliance, MatchesFiniteDifferencesOfTheForwardSimulation) {
   EXPECT_NEAR(err_10 / err_1, 100.0, 10.0);  // quadratic: 10x the step, 100x the error
 }
 
+TEST(Compliance, ATrianglePointIsTheBarycentricCombinationOfItsVertices) {
+  // H is linear in the weights: W(tri, tri) = sum_ij w_i w_j W(v_i, v_j) for one direction.
+  Block b;
+  const auto boundary = fem::ExtractBoundary(b.mesh).triangles;
+  fem::Triangle tri{-1, -1, -1};
+  for (const fem::Triangle& t : boundary) {  // a side triangle high on the block (x = 0.04)
+    bool side = true;
+    for (int v : t) side = side && b.mesh.points[v].x() > 0.039 && b.mesh.points[v].z() > 0.05;
+    if (side) {
+      tri = t;
+      break;
+    }
+  }
+  ASSERT_GE(tri[0], 0);
+  const fem::Vec3 n = OutwardTriangleNormal(b.mesh.points, boundary, tri);
+  EXPECT_TRUE(n.isApprox(fem::Vec3(1, 0, 0), 1e-12));
+  const fem::Vec3 w(0.2, 0.5, 0.3);
+  ConstraintRows rows;
+  rows.rows.push_back(TriangleRow(tri, w, -n));
+  for (int v : tri) rows.rows.push_back(VertexRow(v, -n));
+  QuasiStaticLinearization lin(*b.body, fem::TangentKind::kExact);
+  ComplianceBlocks c;
+  ASSERT_TRUE(lin.Update(b.body->RestState().x, rows, b.effectors, Eigen::VectorXd::Zero(4), &c));
+  const Eigen::Matrix3d wv = c.w_aa.bottomRightCorner<3, 3>();
+  EXPECT_NEAR(c.w_aa(0, 0), w.dot(wv * w), 1e-12 * c.w_aa(0, 0));
+  EXPECT_LT((c.w_ea.col(0) - c.w_ea.rightCols<3>() * w).norm(), 1e-12 * c.w_ea.norm());
+}
+
 TEST(Compliance, FixedDofsDoNotMoveAndCarryNoCompliance) {
   Block b;
   // An actuator on a fixed base node has no compliance at all.

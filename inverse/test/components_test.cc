@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -221,6 +223,33 @@ TEST(InverseComponents, TheQpLoopRunsInItsOwnThread) {
   EXPECT_GT(loop_c->tickCounts.value()[1], loop_c->tickCounts.value()[0]);
   const Vec3 p = scene->Find<fem::MechanicalObject>("object/dof")->position.value()[162];
   EXPECT_LT((p - Vec3(-0.001, 0, 0.0596)).head<2>().norm(), 1e-6);
+}
+
+TEST(InverseComponents, ATriangleActuatorPushesAlongItsFaceNormal) {
+  // A boundary triangle at vertex 114 (from the topology's outward triangles), its centroid.
+  std::string xml = SceneXml("", "target=\"-0.001 0 0.0596\" weight=\"1 0 0\"");
+  auto probe = core::Scene::LoadString(xml, "inverse.xml");
+  probe->Init();
+  auto* grid = probe->Find<fem::CylinderGridTopology>("grid");
+  std::array<int, 3> tri{-1, -1, -1};
+  for (const auto& t : grid->triangles.value())
+    if (t[0] == 114 || t[1] == 114 || t[2] == 114) tri = t;
+  ASSERT_GE(tri[0], 0);
+  const auto& p = grid->position.value();
+  const Vec3 outward = (p[tri[1]] - p[tri[0]]).cross(p[tri[2]] - p[tri[0]]).normalized();
+  xml.replace(xml.find("index=\"114\""), 11,
+              "triangle=\"" + std::to_string(tri[2]) + " " + std::to_string(tri[0]) + " " +
+                  std::to_string(tri[1]) + "\"");
+  auto scene = core::Scene::LoadString(xml, "inverse.xml");
+  scene->Init();
+  auto* a0 = scene->Find<ForcePointActuator>("control/a0");
+  EXPECT_TRUE(a0->appliedDirection.value().isApprox(-outward, 1e-12))
+      << a0->appliedDirection.value().transpose() << " vs " << outward.transpose();
+  EXPECT_GT(outward.x(), 0.5);  // a side face of the +x side points mostly along +x
+  for (int k = 0; k < 4; ++k) ASSERT_TRUE(scene->Step().ok);
+  EXPECT_EQ(scene->Find<QPInverseSolver>("control/qp")->status.value(), "optimal");
+  EXPECT_GT(a0->force.value(), 0.0);  // the triangle point pushes the top towards -x
+  EXPECT_LT(scene->Find<PositionEffector>("control/top")->errorNorm.value(), 1e-8);
 }
 
 TEST(InverseComponents, ResetReplaysTheSameRun) {

@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/implicit_euler.h"
