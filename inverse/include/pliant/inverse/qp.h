@@ -96,7 +96,9 @@ enum class QpActive : signed char { kInactive = 0, kLower = -1, kUpper = 1 };
 struct QpResult {
   QpStatus status = QpStatus::kInvalidProblem;
   Eigen::VectorXd x;                ///< n
-  Eigen::VectorXd bound_multipliers;  ///< n, KKT multipliers of the bounds (>= 0 at lower, <= 0 at upper)
+  /// n, KKT multipliers of the bounds (>= 0 at lower, <= 0 at upper); all 0 unless the status
+  /// is kOptimal or kInfeasibleRelaxed.
+  Eigen::VectorXd bound_multipliers;
   Eigen::VectorXd row_multipliers;    ///< m, same sign convention for the rows
   std::vector<QpActive> bound_active;  ///< n
   std::vector<QpActive> row_active;    ///< m
