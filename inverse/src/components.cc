@@ -118,8 +118,14 @@ void TargetTrajectory::Init() {
 void TargetTrajectory::Reset() { position.set(Interpolate(waypoints_, 0.0)); }
 
 void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
-  // The target of this step is where the object should be at its end.
-  position.set(Interpolate(waypoints_, context.time + context.dt));
+  // The target of this step is where the object should be at its end. Written in place (no
+  // reallocation), so that a reader in another thread never sees freed memory.
+  const std::vector<Vec3> p = Interpolate(waypoints_, context.time + context.dt);
+  if (position.value().size() == p.size()) {
+    std::copy(p.begin(), p.end(), position.edit().begin());
+  } else {
+    position.set(p);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
