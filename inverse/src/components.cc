@@ -362,8 +362,9 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
   stroke_prev_ = pred.strokes;
   have_previous_ = true;
   residual.set(pred.residual);
-  lambda.set(std::vector<double>(result.x.data(), result.x.data() + na));
-  delta.set(std::vector<double>(pred.strokes.data(), pred.strokes.data() + na));
+  // In place (sized at Init): readers in another thread never see a reallocation.
+  std::copy(result.x.data(), result.x.data() + na, lambda.edit().begin());
+  std::copy(pred.strokes.data(), pred.strokes.data() + na, delta.edit().begin());
   for (int i = 0; i < na; ++i) {
     fem.actuators[i]->force.set(result.x[i]);
     fem.actuators[i]->displacement.set(pred.strokes[i]);
