@@ -246,9 +246,12 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   Vec3 c = Vec3::Zero();
   for (const Vec3& p : target) c += p;
   c /= target.size();
-  Cloud tgt(target.size()), src(cloud.size());
+  const std::size_t stride =
+      o.max_points > 0 ? (cloud.size() + o.max_points - 1) / o.max_points : 1;
+  Cloud tgt(target.size()), src;
   for (std::size_t i = 0; i < target.size(); ++i) tgt[i] = target[i] - c;
-  for (std::size_t i = 0; i < cloud.size(); ++i) src[i] = cloud[i] - c;
+  src.reserve(cloud.size() / stride + 1);
+  for (std::size_t i = 0; i < cloud.size(); i += stride) src.push_back(cloud[i] - c);
 
   // Stage 1: PCL's point-to-point ICP (SVD per iteration) from the identity, with the given
   // correspondence distance and convergence criteria.
@@ -393,7 +396,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
     ++n_in;
   }
   result.rms = n_in > 0 ? std::sqrt(sum2 / n_in) : std::numeric_limits<double>::infinity();
-  result.inlier_fraction = static_cast<double>(n_in) / cloud.size();
+  result.inlier_fraction = static_cast<double>(n_in) / src.size();
   // Back to world coordinates: x -> c + T (x - c).
   result.transform = Eigen::Translation3d(c) * T * Eigen::Translation3d(-c);
   result.converged = converged && result.rms <= o.max_rms && result.inlier_fraction >= 0.5;

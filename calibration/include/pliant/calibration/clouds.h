@@ -49,6 +49,9 @@ struct IcpOptions {
   double transformation_epsilon = 1e-10;
   double euclidean_fitness_epsilon = 1e-12;
   double max_rms = 0.005;  ///< m: a final RMS distance above this is a failed alignment
+  /// A larger cloud is aligned on every k-th point (k = ceil(size / max_points)): the rigid fit
+  /// is over-determined long before, and ICP's cost is linear in the points. 0: all points.
+  int max_points = 10000;
 };
 
 struct IcpResult {
