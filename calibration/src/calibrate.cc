@@ -158,6 +158,13 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   Eigen::AlignedBox3d box;
   for (const auto& p : rec.mesh.points) box.extend(p);
 
+  // The scenes first: a bad template, --fit or --set is refused before any work.
+  const std::string template_xml = options.template_xml.empty()
+                                       ? std::string(DefaultPressTemplate())
+                                       : options.template_xml;
+  PressSimulation sim(rec, loaded, template_xml, options.template_name, options.template_dir,
+                      fit, options.sets);
+
   // 1. Filter every cloud.
   std::vector<Cloud> filtered(rec.frames.size());
   std::vector<int> raw(rec.frames.size(), 0);
@@ -214,11 +221,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                       ")"));
 
   // 3. Scenes, trees, visibility.
-  const std::string template_xml = options.template_xml.empty()
-                                       ? std::string(DefaultPressTemplate())
-                                       : options.template_xml;
-  PressSimulation sim(rec, loaded, template_xml, options.template_name, options.template_dir,
-                      fit, options.sets);
   std::vector<PointTree> trees;
   std::vector<std::vector<Eigen::Vector3d>> normals;
   for (int f : loaded) {

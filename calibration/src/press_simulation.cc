@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <regex>
+#include <unistd.h>
+
+#include "pliant/fem/mesh_io.h"
 
 #include "pliant/calibration/components.h"
 #include "pliant/core/field_traits.h"
@@ -169,6 +172,15 @@ PressSimulation::PressSimulation(const Recording& recording, std::vector<int> fr
   for (const auto& p : recording.mesh.points) box.extend(p);
   anchors_ = ChooseSupportAnchors(recording.mesh, *recording.support,
                                   std::max(1e-6, 1e-4 * box.diagonal().norm()), manifest);
+  // A recording built in memory (no mesh file yet): hand the loader a copy of its mesh.
+  std::string mesh_file = recording.mesh_file.string();
+  if (mesh_file.empty() || !std::filesystem::is_regular_file(recording.mesh_file)) {
+    static int counter = 0;
+    const auto file = std::filesystem::temp_directory_path() /
+                      StrCat("pliant-calibration-", ::getpid(), "-", counter++, ".msh");
+    fem::WriteGmshMesh(recording.mesh, file);
+    mesh_file = file.string();
+  }
   const Support& sup = *recording.support;
   const Eigen::Vector3d normal = sup.normal.normalized();
   for (int f : frames_) {
@@ -182,7 +194,7 @@ PressSimulation::PressSimulation(const Recording& recording, std::vector<int> fr
                                                  "' (set per frame): ", e.message()));
       }
     };
-    set("object/loader.filename", recording.mesh_file.string());
+    set("object/loader.filename", mesh_file);
     set("gravity", JoinVec(recording.gravity));
     std::vector<double> nodes, loads;
     for (const PointLoad& l : frame.loads) {

@@ -1,0 +1,142 @@
+// Calibration figures (docs/calibration.md). Run by hand for the figures:
+//   PLIANT_BENCH_FULL=1 build/<dir>/bin/calibration_calibration_bench
+// Without PLIANT_BENCH_FULL (the ctest smoke run) each benchmark does a reduced case (one
+// seed, a coarse mesh, few evaluations) so that it stays short.
+//
+//  - SyntheticAccuracy: `pliant synth` recordings (calibration/synth.h: E = 7489 Pa, nu = 0.3,
+//    depth noise sigma = 1 mm at 0.6 m growing as z^2, 1 mm quantisation, 0.5 % outliers,
+//    3 mm / 2 degree misregistration, point load) calibrated with the press template set to a
+//    point load and the generator's table stiffness; mean and spread of |dE|/E and |dnu| over
+//    the seeds (10 in the full run).
+//  - ControlCylinder: the CalculiX example recording, against its truth.json.
+//  - Timing: a mesh of ~5,000 tetrahedra, 4 loaded frames of ~50,000 points each.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numeric>
+
+#include "pliant/calibration/calibrate.h"
+#include "pliant/calibration/synth.h"
+
+namespace pliant::calibration {
+namespace {
+
+
+bool Full() { return std::getenv("PLIANT_BENCH_FULL") != nullptr; }
+
+CalibrationOptions SynthFitOptions(const SynthOptions& s) {
+  CalibrationOptions o;
+  o.sets = {{"object/spread.radius", "0"},
+            {"object/table.stiffness", std::to_string(s.penalty_stiffness)}};
+  if (!Full()) {
+    o.optimizer.starts = 1;
+    o.optimizer.max_evaluations = 15;
+  }
+  return o;
+}
+
+void SyntheticAccuracy(benchmark::State& state) {
+  const int seeds = Full() ? 10 : 1;
+  std::vector<double> de, dnu, secs, evals;
+  for (auto _ : state) {
+    de.clear();
+    dnu.clear();
+    for (int seed = 1; seed <= seeds; ++seed) {
+      SynthOptions s;
+      s.seed = seed;
+      s.noise_at_0_6m = 0.001;
+      if (!Full()) s.element_size = 0.012, s.stride = 3;
+      const SynthResult synth = MakeSyntheticRecording(s);
+      const CalibrationResult r = Calibrate(synth.recording, SynthFitOptions(s));
+      de.push_back(std::abs(r.parameters[0].value / s.young_modulus - 1));
+      dnu.push_back(std::abs(r.parameters[1].value - s.poisson_ratio));
+      secs.push_back(r.seconds);
+      evals.push_back(r.evaluations);
+      std::printf("seed %2d: E = %8.1f (%+.2f %%)  nu = %.4f (%+.4f)  sigma_E %.1f  sigma_nu %.4f  "
+                  "noise %.2f mm  rms %.2f mm  %d evals %.1f s\n",
+                  seed, r.parameters[0].value, 100 * (r.parameters[0].value / s.young_modulus - 1),
+                  r.parameters[1].value, r.parameters[1].value - s.poisson_ratio,
+                  r.parameters[0].sigma, r.parameters[1].sigma, 1e3 * r.noise_sigma,
+                  1e3 * std::sqrt(r.error), r.evaluations, r.seconds);
+      std::fflush(stdout);
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    return std::accumulate(v.begin(), v.end(), 0.0) / v.size();
+  };
+  auto sd = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s = 0;
+    for (double x : v) s += (x - m) * (x - m);
+    return v.size() > 1 ? std::sqrt(s / (v.size() - 1)) : 0.0;
+  };
+  state.counters["seeds"] = seeds;
+  state.counters["mean_dE_rel"] = mean(de);
+  state.counters["sd_dE_rel"] = sd(de);
+  state.counters["max_dE_rel"] = *std::max_element(de.begin(), de.end());
+  state.counters["mean_dnu"] = mean(dnu);
+  state.counters["sd_dnu"] = sd(dnu);
+  state.counters["max_dnu"] = *std::max_element(dnu.begin(), dnu.end());
+  state.counters["mean_seconds"] = mean(secs);
+  state.counters["mean_evaluations"] = mean(evals);
+}
+BENCHMARK(SyntheticAccuracy)->Unit(benchmark::kSecond)->Iterations(1);
+
+void ControlCylinder(benchmark::State& state) {
+  const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
+  const Recording rec = LoadRecording(dir + "control-cylinder");
+  std::ifstream in(dir + "control-cylinder.truth.json");
+  const nlohmann::json truth = nlohmann::json::parse(in);
+  const double e = truth["material"]["E"], nu = truth["material"]["nu"];
+  CalibrationOptions o;
+  if (!Full()) o.optimizer.starts = 1, o.optimizer.max_evaluations = 10;
+  CalibrationResult r;
+  for (auto _ : state) r = Calibrate(rec, o);
+  std::printf("control-cylinder: E = %.1f (truth %.1f, %+.2f %%)  nu = %.4f (truth %.4f, %+.4f)  "
+              "rms %.3f mm, noise %.3f mm\n",
+              r.parameters[0].value, e, 100 * (r.parameters[0].value / e - 1),
+              r.parameters[1].value, nu, r.parameters[1].value - nu, 1e3 * std::sqrt(r.error),
+              1e3 * r.noise_sigma);
+  state.counters["dE_rel"] = r.parameters[0].value / e - 1;
+  state.counters["dnu"] = r.parameters[1].value - nu;
+  state.counters["rms_mm"] = 1e3 * std::sqrt(r.error);
+  state.counters["noise_mm"] = 1e3 * r.noise_sigma;
+  state.counters["evaluations"] = r.evaluations;
+}
+BENCHMARK(ControlCylinder)->Unit(benchmark::kSecond)->Iterations(1);
+
+void Timing(benchmark::State& state) {
+  SynthOptions s;
+  s.seed = 3;
+  s.element_size = Full() ? 0.0056 : 0.012;  // ~5,000 tetrahedra in the full run
+  s.camera_distance = 0.33;                   // ~50,000 points per cloud
+  s.forces = {0.0, 0.1, 0.2, 0.3, 0.4};
+  if (!Full()) s.stride = 4;
+  const SynthResult synth = MakeSyntheticRecording(s);
+  CalibrationOptions o = SynthFitOptions(s);
+  CalibrationResult r;
+  for (auto _ : state) r = Calibrate(synth.recording, o);
+  int points = 0;
+  for (const auto& f : synth.recording.frames) points += static_cast<int>(f.cloud.size());
+  std::printf("timing: %zu tetrahedra, %zu frames, %d points in all: %.1f s (setup %.1f s), "
+              "%d evaluations, %.0f ms each (simulation %.1f s, visibility %.1f s, error %.1f s)\n",
+              synth.recording.mesh.tetrahedra.size(), r.frames.size(), points, r.seconds,
+              r.setup_seconds, r.evaluations, 1e3 * r.seconds_per_evaluation,
+              r.simulation_seconds, r.visibility_seconds, r.error_seconds);
+  state.counters["tetrahedra"] = synth.recording.mesh.tetrahedra.size();
+  state.counters["points"] = points;
+  state.counters["seconds"] = r.seconds;
+  state.counters["evaluations"] = r.evaluations;
+  state.counters["ms_per_evaluation"] = 1e3 * r.seconds_per_evaluation;
+}
+BENCHMARK(Timing)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
+}  // namespace pliant::calibration
+
+BENCHMARK_MAIN();

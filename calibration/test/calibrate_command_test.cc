@@ -1,0 +1,94 @@
+// `pliant calibrate` as a user runs it: exit codes, messages and outputs (the built binary).
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "pliant/calibration/synth.h"
+
+namespace pliant::calibration {
+namespace {
+
+const std::filesystem::path kTmp =
+    std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "command";
+
+struct CommandRun {
+  int code = -1;
+  std::string output;
+};
+
+CommandRun Pliant(const std::string& args) {
+  const std::string cmd = std::string(PLIANT_BINARY_DIR) + "/bin/pliant " + args + " 2>&1";
+  CommandRun r;
+  FILE* p = popen(cmd.c_str(), "r");
+  std::array<char, 4096> buf;
+  while (std::fgets(buf.data(), buf.size(), p)) r.output += buf.data();
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+const std::filesystem::path& SmallRecording() {
+  static const std::filesystem::path dir = [] {
+    SynthOptions s;
+    s.element_size = 0.015;
+    s.stride = 4;
+    s.forces = {0.0, 0.3};
+    s.seed = 5;
+    const auto d = kTmp / "small";
+    std::filesystem::remove_all(d);
+    WriteSyntheticRecording(MakeSyntheticRecording(s), d);
+    return d;
+  }();
+  return dir;
+}
+
+TEST(CalibrateCommand, WritesEveryOutput) {
+  const auto out = kTmp / "out";
+  std::filesystem::remove_all(out);
+  const CommandRun r = Pliant("calibrate " + SmallRecording().string() + " --out " + out.string() +
+                       " --starts 1 --max-evals 12 --set object/spread.radius=0");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("object/fem.youngModulus"), std::string::npos) << r.output;
+  for (const char* f : {"result.json", "trace.csv", "convergence.png", "calibrated.xml",
+                        "frame-press-1.png", "residuals-press-1.csv"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  std::ifstream in(out / "result.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["parameters"].size(), 2u);
+  EXPECT_GT(j["evaluations"].get<int>(), 12);  // the start, the Hessian and the optimum again
+  EXPECT_GT(j["noise_sigma_m"].get<double>(), 0.0);
+  std::ifstream csv(out / "trace.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header,
+            "start,iteration,evaluation,best,intermediate,worst,object/fem.youngModulus,"
+            "object/fem.poissonRatio");
+}
+
+TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
+  const std::string rec = SmallRecording().string();
+  auto expect = [](const CommandRun& r, const std::string& text) {
+    EXPECT_EQ(r.code, 2) << r.output;
+    EXPECT_NE(r.output.find(text), std::string::npos) << r.output;
+  };
+  expect(Pliant("calibrate " + rec + " --fit object/fem.youngModulu:1:2"),
+         "--fit: error: 'object/fem.youngModulu': not a field of the scene press.xml");
+  expect(Pliant("calibrate " + rec + " --fit object/fem.poissonRatio:0:0.7"),
+         "--fit: error: 'object/fem.poissonRatio': bounds [0, 0.7] leave the field's range");
+  expect(Pliant("calibrate " + rec + " --fit object/fem.method:0:1"), "is a enum");
+  expect(Pliant("calibrate " + rec + " --set object/fem.poissonRatio=0.7"), "--set: error:");
+  expect(Pliant("calibrate " + rec + " --alpha -1"), "--alpha: error: alpha = -1");
+  expect(Pliant("calibrate " + rec + " --starts 0"), "--starts: error:");
+  expect(Pliant("calibrate " + rec + " --scene /nonexistent.xml"),
+         "--scene: error: cannot read the scene template");
+  expect(Pliant("calibrate " + (kTmp / "missing").string()),
+         "missing: error: not a recording directory");
+}
+
+}  // namespace
+}  // namespace pliant::calibration
