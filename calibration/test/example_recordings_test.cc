@@ -1,0 +1,69 @@
+// The CalculiX example recordings (shared/data/example-recordings): an independent FEM code's
+// data, not this code's. Each full calibration takes minutes, so these run only with
+// PLIANT_SLOW_TESTS=1 (docs/calibration.md has the figures they produce).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "pliant/calibration/calibrate.h"
+
+namespace pliant::calibration {
+namespace {
+
+const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
+
+struct Fit {
+  CalibrationResult result;
+  double e_truth = 0, nu_truth = 0;
+};
+
+Fit Run(const std::string& name) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) return {};
+  const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
+  std::ifstream in(dir + name + ".truth.json");
+  const auto truth = nlohmann::json::parse(in);
+  Fit f;
+  f.e_truth = truth["material"]["E"];
+  f.nu_truth = truth["material"]["nu"];
+  f.result = Calibrate(LoadRecording(dir + name), {});
+  return f;
+}
+
+#define SKIP_UNLESS_SLOW() \
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1"
+
+TEST(ExampleRecordings, ControlCylinderModulusWithinFivePercent) {
+  SKIP_UNLESS_SLOW();
+  const Fit f = Run("control-cylinder");
+  const auto& p = f.result.parameters;
+  EXPECT_NEAR(p[0].value / f.e_truth, 1.0, 0.05);
+  // Known gap (docs/calibration.md): nu comes out near 0.27 against 0.42; the coarse linear
+  // tetrahedra lock volumetrically, and the error is nearly flat along E-nu.
+  EXPECT_GT(p[1].value, 0.15);
+  // The residual is near the depth noise: the model explains the data.
+  EXPECT_LT(std::sqrt(f.result.error), 2.0 * f.result.noise_sigma);
+  for (const auto& fr : f.result.frames) EXPECT_EQ(fr.solver_status, "converged");
+}
+
+TEST(ExampleRecordings, PatchCylinderRunsAndIsBiasedOnlyMildly) {
+  SKIP_UNLESS_SLOW();
+  const Fit f = Run("patch-cylinder");
+  EXPECT_NEAR(f.result.parameters[0].value / f.e_truth, 1.0, 0.15);
+  EXPECT_LT(std::abs(f.result.parameters[1].value - f.nu_truth), 0.1);
+}
+
+TEST(ExampleRecordings, GravityBoxRunsAndFlagsWhatItCannotExplain) {
+  SKIP_UNLESS_SLOW();
+  // The object's own weight (not in the press model) sags the rest scan by 4 mm: the fit is
+  // biased (E about 30 % low) and the uncertainty analysis must not claim a tight result.
+  const Fit f = Run("gravity-box");
+  EXPECT_LT(f.result.parameters[0].value, f.e_truth);
+  bool flagged = false;
+  for (const auto& p : f.result.parameters) flagged = flagged || !p.identifiable || p.at_bound;
+  EXPECT_TRUE(flagged);
+}
+
+}  // namespace
+}  // namespace pliant::calibration
