@@ -4,8 +4,9 @@
 // with n = 3..5 actuators and 3 or 5 effector rows. "cold": every solve from scratch; "warm":
 // the effector targets (d_e) and the free strokes (d_a) drift a little between solves, as in
 // the 600 Hz control loop, and each solve starts from the previous working set.
-// Counters: us_per_solve (mean wall time of Solve, from QpResult::seconds), us_p99 and us_max
-// (its 99th percentile and maximum), iterations (working-set changes per solve), at_bound
+// Counters: us_per_solve (mean wall time of Solve, from QpResult::seconds), us_p50, us_p99 and
+// us_max (its median, 99th percentile and maximum: on a loaded machine the median is the
+// solver, the mean and the tail include preemption), iterations (working-set changes per solve), at_bound
 // (active constraints at the optimum, per solve), not_optimal (solves neither optimal nor
 // relaxed: must be 0). The Time column adds Google Benchmark's pause/resume overhead.
 #include <benchmark/benchmark.h>
@@ -100,6 +101,7 @@ void BM_Qp(benchmark::State& state) {
   state.counters["us_per_solve"] = 1e6 * seconds / static_cast<double>(solves);
   std::sort(times.begin(), times.end());
   if (!times.empty()) {
+    state.counters["us_p50"] = 1e6 * times[times.size() / 2];
     state.counters["us_p99"] = 1e6 * times[times.size() * 99 / 100];
     state.counters["us_max"] = 1e6 * times.back();
   }
