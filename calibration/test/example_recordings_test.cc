@@ -19,7 +19,7 @@ struct Fit {
   double e_truth = 0, nu_truth = 0;
 };
 
-Fit Run(const std::string& name) {
+Fit CalibrateExample(const std::string& name) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) return {};
   const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
   std::ifstream in(dir + name + ".truth.json");
@@ -36,7 +36,7 @@ Fit Run(const std::string& name) {
 
 TEST(ExampleRecordings, ControlCylinderModulusWithinFivePercent) {
   SKIP_UNLESS_SLOW();
-  const Fit f = Run("control-cylinder");
+  const Fit f = CalibrateExample("control-cylinder");
   const auto& p = f.result.parameters;
   EXPECT_NEAR(p[0].value / f.e_truth, 1.0, 0.05);
   // Known gap (docs/calibration.md): nu comes out near 0.27 against 0.42; the coarse linear
@@ -49,7 +49,7 @@ TEST(ExampleRecordings, ControlCylinderModulusWithinFivePercent) {
 
 TEST(ExampleRecordings, PatchCylinderRunsAndIsBiasedOnlyMildly) {
   SKIP_UNLESS_SLOW();
-  const Fit f = Run("patch-cylinder");
+  const Fit f = CalibrateExample("patch-cylinder");
   EXPECT_NEAR(f.result.parameters[0].value / f.e_truth, 1.0, 0.15);
   EXPECT_LT(std::abs(f.result.parameters[1].value - f.nu_truth), 0.1);
 }
@@ -58,7 +58,7 @@ TEST(ExampleRecordings, GravityBoxRunsAndFlagsWhatItCannotExplain) {
   SKIP_UNLESS_SLOW();
   // The object's own weight (not in the press model) sags the rest scan by 4 mm: the fit is
   // biased (E about 30 % low) and the uncertainty analysis must not claim a tight result.
-  const Fit f = Run("gravity-box");
+  const Fit f = CalibrateExample("gravity-box");
   EXPECT_LT(f.result.parameters[0].value, f.e_truth);
   bool flagged = false;
   for (const auto& p : f.result.parameters) flagged = flagged || !p.identifiable || p.at_bound;
