@@ -62,11 +62,18 @@ struct IcpResult {
   bool converged = false;  ///< PCL converged and rms <= max_rms
 };
 
+/// Rigid X (transform) minimising the robust point-to-plane distances of X * cloud to the
+/// target's PCA tangent planes [Chen & Medioni 1992; Low 2004], after a PCL point-to-point ICP
+/// from the identity. Edge points of the target (surface variation > 0.02) and pairs whose
+/// normals differ by > 30 deg are not used; Huber weights; the correspondence distance shrinks
+/// to 4x the RMS (>= 1 mm); a weak prior towards the identity (1e-3 of the data weight) holds
+/// the directions the shape cannot observe (rotation about a cylinder's axis). Never throws.
 IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& options = {});
 
 /// Robust standard deviation (m) of the distances from `cloud` (aligned) to the surface that
-/// `surface_samples` densely sample (median absolute deviation of signed point-to-plane
-/// distances, local planes fitted to the samples).
+/// `surface_samples` densely sample: sigma = 1.4826 median |d|, d the distance of each point to
+/// the plane fitted (PCA) to its 10 nearest samples. This is the noise along the surface
+/// normal (a depth camera's noise along the ray, projected), robust to outliers.
 double EstimateNoise(const Cloud& cloud, const Cloud& surface_samples);
 
 /// Uniform random points on the boundary of `mesh` (its tetrahedra's free faces), about one per
