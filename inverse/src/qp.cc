@@ -863,7 +863,12 @@ double KktResidual(const QpProblem& q, const QpResult& r) {
   double ds = std::max({MaxAbs(q.gradient), MaxAbs(Hx), MaxAbs(ATmu),
                         MaxAbs(r.bound_multipliers)});
   if (!(ds > 0)) ds = 1;
-  double res = MaxAbs(stat) / ds;
+  // Net of the rounding error of evaluating it, 64 eps n (|H| |x| + |A|^T |mu_r| + |g|), which
+  // dominates for an ill-conditioned H with a large x (cancellation in H x).
+  Eigen::VectorXd mag = H.cwiseAbs() * x.cwiseAbs() + q.gradient.cwiseAbs();
+  if (m > 0) mag += q.rows.cwiseAbs().transpose() * r.row_multipliers.cwiseAbs();
+  const double floor = 64 * kEps * static_cast<double>(std::max<Eigen::Index>(n, 1)) * MaxAbs(mag);
+  double res = std::max(0.0, MaxAbs(stat) - floor) / ds;
   if (n == 0) res = 0;
   const double xs = n > 0 ? x.cwiseAbs().maxCoeff() : 0.0;
   const bool relaxed = r.status == QpStatus::kInfeasibleRelaxed;

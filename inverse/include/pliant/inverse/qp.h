@@ -134,7 +134,8 @@ class QpSolver {
 };
 
 /// The KKT residual of a result, scaled, the largest of: stationarity |H x + g - A^T mu_r -
-/// mu_b|_inf / max(|g|, |H x|, |A^T mu_r|, |mu_b|); violation of a bound b by v, over
+/// mu_b|_inf, less its rounding 64 eps n |(|H| |x| + |A|^T |mu_r| + |g|)|_inf, over
+/// max(|g|, |H x|, |A^T mu_r|, |mu_b|); violation of a bound b by v, over
 /// max(|v|, |b|, |c| |x|_inf); complementarity min(|mu| |c| / that dual scale, slack / that
 /// primal scale); a multiplier on an infinite side (wrong dual sign). Rows of a
 /// kInfeasibleRelaxed result that are violated count as equalities at their value. For tests
