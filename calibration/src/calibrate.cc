@@ -430,7 +430,7 @@ void WriteResidualPicture(const Recording& rec, const CalibrationResult& result,
                                                 ff.residuals.cloud_residual[j] * scale / top)
                            .transpose();
   }
-  pc.point_size_px = 2.0f;
+  pc.point_size_px = 3.0f;
   scene.clouds.push_back(std::move(pc));
   render::Intrinsics k{525, 525, 319.5, 239.5, 640, 480};
   Eigen::Isometry3d X_WC;
@@ -445,6 +445,25 @@ void WriteResidualPicture(const Recording& rec, const CalibrationResult& result,
     X_WC = render::Camera::LookAt(k, b.center() + d * Eigen::Vector3d(0.6, -0.8, 0.6).normalized(),
                                   b.center())
                .X_WC();
+  }
+  // Zoom on the object: scale the focal length so that its projection fills ~70 % of the
+  // picture, and centre it (same viewpoint as the camera).
+  {
+    const Eigen::Isometry3d X_CW = X_WC.inverse();
+    double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+    for (const auto& p : ff.positions) {
+      const Eigen::Vector3d c = X_CW * p;
+      if (c.z() <= 0) continue;
+      const double u = k.fx * c.x() / c.z(), v = k.fy * c.y() / c.z();
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    if (u1 > u0 && v1 > v0) {
+      const double zoom = 0.7 * std::min(k.width / (u1 - u0), k.height / (v1 - v0));
+      k.fx *= zoom;
+      k.fy *= zoom;
+      k.cx = 0.5 * (k.width - 1) - zoom * 0.5 * (u0 + u1) - 0.06 * k.width;  // room for the legend
+      k.cy = 0.5 * (k.height - 1) - zoom * 0.5 * (v0 + v1);
+    }
   }
   render::Camera camera(k, X_WC);
   render::WritePng(png.string(), renderer.RenderColor(scene, camera));
