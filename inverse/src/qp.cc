@@ -369,6 +369,34 @@ class ActiveSet {
     return zero_curvature ? 1 : 0;
   }
 
+  // Puts x back on the working set's values (rows drift by rounding along long steps):
+  // x += Q1 R^-T (b_W - A_W x), the minimum-norm correction; bounds are then exact again.
+  void Resettle() {
+    const int n = n_, k = w_.k;
+    if (k == 0) return;
+    auto x = w_.x.head(n);
+    auto t = w_.t.head(k);
+    bool any = false;
+    for (int i = 0; i < k; ++i) {
+      const int j = w_.wj[i];
+      t[i] = (w_.ws[i] == kHi ? P_.Upper(j) : P_.Lower(j)) - P_.Dot(j, w_.x);
+      any = any || (j >= n_ && t[i] != 0);
+    }
+    if (!any) return;
+    for (int i = 0; i < k; ++i) {
+      double s = t[i];
+      for (int l = 0; l < i; ++l) s -= w_.R(l, i) * t[l];
+      t[i] = s / w_.R(i, i);
+    }
+    auto dx = w_.v.head(n);
+    dx.noalias() = w_.Q.topLeftCorner(n, k) * t;
+    x += dx;
+    for (int i = 0; i < k; ++i) {
+      const int j = w_.wj[i];
+      if (j < n_) x[j] = w_.ws[i] == kHi ? P_.Upper(j) : P_.Lower(j);
+    }
+  }
+
   // Multipliers of the working set: A_W^T mu = grad (exact up to the reduced gradient).
   void Multipliers() {
     const int n = n_, k = w_.k;
@@ -482,6 +510,7 @@ class ActiveSet {
       } else {
         ++full_steps;
       }
+      Resettle();
     }
     if (detail) *detail = "active-set loop did not settle (numerical stall)";
     return QpStatus::kMaxIterations;
