@@ -308,6 +308,7 @@ std::vector<FrameSimulation> PressSimulation::Simulate() {
     s.newton_iterations = solver->newtonIterations.value();
     out.push_back(std::move(s));
   }
+  cold_start_ = false;  // the states are now the equilibria of the current values
   return out;
 }
 
