@@ -17,7 +17,7 @@
 //    the tangent K(x_new) and publishes W_aa, W_ea, delta^free (compliance.h) through a
 //    core::LatestValue.
 //  - QPInverseSolver (the QP loop): on the newest W and delta^free and the current targets,
-//    solves the QP of inverse_qp.h (engineer A's active-set QpSolver, warm-started) and
+//    solves the QP of inverse_qp.h (the active-set QpSolver of qp.h, warm-started) and
 //    publishes lambda and its prediction. The actuators' outputs (force, displacement) and the
 //    effectors' error are written here.
 //
