@@ -12,7 +12,8 @@ jobs=$(nproc)
 echo "== ci: configure, build, test"
 cmake --preset ci >/dev/null
 cmake --build --preset ci -j "$jobs"
-ctest --preset ci -j "$jobs" --label-exclude bench
+# PLIANT_SLOW_TESTS=1: also the calibrations of the three CalculiX example recordings (~5 min).
+PLIANT_SLOW_TESTS=1 ctest --preset ci -j "$jobs" --label-exclude bench
 ctest --preset ci -L bench  # benchmarks run once, briefly, so they cannot rot
 
 if [ -z "${PLIANT_SKIP_ASAN:-}" ]; then
