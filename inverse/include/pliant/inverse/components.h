@@ -166,6 +166,10 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
                .min_open = true);
   PLIANT_FIELD(fem::TangentOption, tangent, fem::TangentOption::exact, "",
                "Tangent of Newton and of the compliance: exact or corotational");
+  PLIANT_FIELD(fem::LinearSolverOption, linearSolver, fem::LinearSolverOption::factor_pcg, "",
+               "Linear solver of the forward Newton solve: factor_pcg (CG preconditioned by "
+               "the last CHOLMOD factor: the forces change little between updates), cholmod "
+               "(refactorised every iteration) or cg; the compliance always uses a fresh factor");
   PLIANT_FIELD(int, blasThreads, 1, "",
                "Threads of the BLAS under CHOLMOD (OpenBLAS), set at init for the whole process; "
                "the supernodes of these meshes are small and more threads only oversubscribe "
