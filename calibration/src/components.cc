@@ -110,7 +110,10 @@ void CalibrationSolver::Rebuild() {
   std::vector<int> pattern = k_.row_start();
   pattern.insert(pattern.end(), k_.block_col().begin(), k_.block_col().end());
   if (pattern != pattern_) {
-    cholmod_.Analyze(k_);
+    if (linearSolver.value() == fem::LinearSolverOption::cholmod || cholmod_.analyzed())
+      cholmod_.Analyze(k_);
+    // The CG stop is set per Newton iteration (inexact Newton); refactorise once CG needs 8.
+    pcg_ = std::make_unique<fem::FactorPcgSolver>(fem::FactorPcgOptions{1e-10, 50, 8});
     pattern_ = std::move(pattern);
   }
   const int n = body_->num_dofs();
@@ -155,15 +158,25 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
     }
     body_->AssembleStiffness(1.0, fem::TangentKind::kExact, k_);
     body_->FinishSystem(0.0, k_);
-    if (!cholmod_.Factorize(k_)) {  // exact tangent indefinite: the corotational one is PSD
+    bool solved = false;
+    if (linearSolver.value() == fem::LinearSolverOption::factor_pcg) {
+      // Inexact Newton [Eisenstat & Walker 1996]: CG to eta |f|, eta -> 0 as |f| -> 0, which
+      // keeps the quadratic convergence near the solution.
+      pcg_->set_tolerance(std::clamp(f_.norm() / f_ref, 1e-12, 1e-3));
+      solved = pcg_->Solve(k_, f_, dx_).ok && dx_.allFinite();
+    } else {
+      solved = cholmod_.Factorize(k_);
+      if (solved) cholmod_.Solve(f_, dx_);
+    }
+    if (!solved) {  // exact tangent indefinite: the corotational one is PSD
       body_->AssembleStiffness(1.0, fem::TangentKind::kCorotational, k_);
       body_->FinishSystem(0.0, k_);
       if (!cholmod_.Factorize(k_)) {
         outcome = "linear_solver_failed";
         break;
       }
+      cholmod_.Solve(f_, dx_);
     }
-    cholmod_.Solve(f_, dx_);
     body_->ProjectFixed(dx_);
     const double e0 = body_->potential_energy();
     const double slope = f_.dot(dx_);
@@ -195,8 +208,8 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
   status.set(outcome);
   newtonIterations.set(it);
   residual.set(f_.norm() / f_ref);
-  analyses.set(cholmod_.num_analyses());
-  factorizations.set(cholmod_.num_factorizations());
+  analyses.set(cholmod_.num_analyses() + pcg_->cholmod().num_analyses());
+  factorizations.set(cholmod_.num_factorizations() + pcg_->num_refactorizations());
   if (outcome == "linear_solver_failed" || outcome == "diverged")
     SetInvalid("Newton: " + outcome);
 }

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <string>
 #include <utility>
+#include <memory>
 #include <vector>
 
 #include "pliant/fem/block_sparse_matrix.h"
@@ -64,6 +65,10 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                "and |dx|_inf <= this * rest bounding-box diagonal", .min = 0.0, .min_open = true);
   PLIANT_FIELD(bool, warmStart, true, "",
                "Start each solve from the last equilibrium (false: from the rest shape)");
+  PLIANT_FIELD(fem::LinearSolverOption, linearSolver, fem::LinearSolverOption::factor_pcg, "",
+               "Newton's linear solves: factor_pcg (CG preconditioned by the last CHOLMOD "
+               "factor, kept across evaluations: nearby parameters change K little) or cholmod "
+               "(refactorised every iteration); cg is not offered here");
   PLIANT_FIELD(std::string, status, "", "",
                "Output: converged, max_iterations, linear_solver_failed or bad_model",
                .kind = core::FieldKind::kOutput);
@@ -88,7 +93,8 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
   std::vector<std::pair<const core::BaseField*, std::uint64_t>> watched_;
   fem::Vec3 gravity_ = fem::Vec3::Zero();
   fem::BlockSparseMatrix k_;
-  fem::CholmodSolver cholmod_;
+  fem::CholmodSolver cholmod_;  // direct solves, and the corotational fallback
+  std::unique_ptr<fem::FactorPcgSolver> pcg_;  // factor_pcg; new when the pattern changes
   std::vector<int> pattern_;  // block rows' starts + block columns of the analysed pattern
   Eigen::VectorXd f_, dx_, x_trial_, f_trial_;
   double length_ = 1;
