@@ -1,6 +1,7 @@
 #include "pliant/calibration/components.h"
 
 #include <algorithm>
+#include <tuple>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -106,25 +107,19 @@ void CalibrationSolver::Rebuild() {
   }
   SoftBodySolverComponent::BwdInit();
   Watch();
-  k_ = body_->MakeMatrix();
-  std::vector<int> pattern = k_.row_start();
-  pattern.insert(pattern.end(), k_.block_col().begin(), k_.block_col().end());
-  if (pattern != pattern_) {
-    if (linearSolver.value() == fem::LinearSolverOption::cholmod || cholmod_.analyzed())
-      cholmod_.Analyze(k_);
-    // The CG stop is set per Newton iteration (inexact Newton); refactorise once CG needs 8.
-    pcg_ = std::make_unique<fem::FactorPcgSolver>(fem::FactorPcgOptions{1e-10, 50, 8});
-    pattern_ = std::move(pattern);
+  fem::StaticNewtonOptions o;  // exact tangent, energy line search, corotational fallback
+  o.max_iterations = maxIterations.value();
+  o.force_tolerance = forceTolerance.value();
+  o.displacement_tolerance = displacementTolerance.value();
+  o.linear_solver = fem::ToLinearSolverKind(linearSolver.value());
+  const auto key = std::make_tuple(o.max_iterations, o.force_tolerance, o.displacement_tolerance,
+                                   o.linear_solver);
+  if (newton_ != nullptr && key == newton_key_) {
+    newton_->Rebind(*body_);  // only the model changed: keep the factorisations
+  } else {
+    newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
+    newton_key_ = key;
   }
-  const int n = body_->num_dofs();
-  f_.setZero(n);
-  dx_.setZero(n);
-  x_trial_.setZero(n);
-  f_trial_.setZero(n);
-  const auto& p = topology->mesh().points;
-  Eigen::AlignedBox3d box;
-  for (const auto& q : p) box.extend(q);
-  length_ = p.empty() ? 1.0 : std::max(box.diagonal().norm(), 1e-12);
   rebuilds.set(rebuilds.value() + 1);
 }
 
@@ -141,76 +136,17 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
   }
   CopyStateIn();
   if (!warmStart.value()) sim_.x = body_->RestState().x;
-  Eigen::VectorXd& x = sim_.x;
-  const bool conservative = forceField->method.value() != fem::FemMethodOption::large;
-  Eigen::VectorXd f_ext = body_->ExternalLoad();
-  body_->ProjectFixed(f_ext);
-  body_->ComputeForce(x, f_);
-  const double f_ref = std::max({f_ext.norm(), f_.norm(), 1e-300});
-  std::string outcome = "max_iterations";
-  int it = 0;
-  double increment = 0;
-  for (; it < maxIterations.value(); ++it) {
-    if (f_.norm() <= forceTolerance.value() * f_ref &&
-        (it > 0 ? increment <= displacementTolerance.value() * length_ : true)) {
-      outcome = "converged";
-      break;
-    }
-    body_->AssembleStiffness(1.0, fem::TangentKind::kExact, k_);
-    body_->FinishSystem(0.0, k_);
-    bool solved = false;
-    if (linearSolver.value() == fem::LinearSolverOption::factor_pcg) {
-      // Inexact Newton [Eisenstat & Walker 1996]: CG to eta |f|, eta -> 0 as |f| -> 0, which
-      // keeps the quadratic convergence near the solution.
-      pcg_->set_tolerance(std::clamp(f_.norm() / f_ref, 1e-12, 1e-3));
-      solved = pcg_->Solve(k_, f_, dx_).ok && dx_.allFinite();
-    } else {
-      solved = cholmod_.Factorize(k_);
-      if (solved) cholmod_.Solve(f_, dx_);
-    }
-    if (!solved) {  // exact tangent indefinite: the corotational one is PSD
-      body_->AssembleStiffness(1.0, fem::TangentKind::kCorotational, k_);
-      body_->FinishSystem(0.0, k_);
-      if (!cholmod_.Factorize(k_)) {
-        outcome = "linear_solver_failed";
-        break;
-      }
-      cholmod_.Solve(f_, dx_);
-    }
-    body_->ProjectFixed(dx_);
-    const double e0 = body_->potential_energy();
-    const double slope = f_.dot(dx_);
-    const double f0 = f_.norm();
-    double alpha = 1.0;
-    for (int cut = 0; cut <= 10; ++cut) {
-      x_trial_ = x + alpha * dx_;
-      body_->ComputeForce(x_trial_, f_trial_);
-      const bool accept = conservative
-                              ? body_->potential_energy() <= e0 - 1e-4 * alpha * slope +
-                                                                 1e-12 * std::abs(e0)
-                              : f_trial_.norm() < f0;
-      if (accept || cut == 10) break;
-      alpha *= 0.5;
-    }
-    x = x_trial_;
-    f_.swap(f_trial_);
-    increment = alpha * dx_.lpNorm<Eigen::Infinity>();
-    if (!x.allFinite()) {
-      outcome = "diverged";
-      break;
-    }
-  }
-  if (it == maxIterations.value() && f_.norm() <= forceTolerance.value() * f_ref &&
-      increment <= displacementTolerance.value() * length_)
-    outcome = "converged";
+  const fem::NewtonReport r = newton_->Solve(sim_);
   sim_.v.setZero();
   CopyStateOut();
+  const std::string outcome(fem::NewtonStatusName(r.status));
   status.set(outcome);
-  newtonIterations.set(it);
-  residual.set(f_.norm() / f_ref);
-  analyses.set(cholmod_.num_analyses() + pcg_->cholmod().num_analyses());
-  factorizations.set(cholmod_.num_factorizations() + pcg_->num_refactorizations());
-  if (outcome == "linear_solver_failed" || outcome == "diverged")
+  newtonIterations.set(r.iterations);
+  residual.set(r.residual);
+  analyses.set(newton_->num_analyses());
+  factorizations.set(newton_->num_factorizations());
+  if (r.status == fem::NewtonStatus::kLinearSolverFailed ||
+      r.status == fem::NewtonStatus::kDiverged)
     SetInvalid("Newton: " + outcome);
 }
 

@@ -42,8 +42,10 @@ FemMethod ToMethod(FemMethodOption m) {
   return FemMethod::kLarge;
 }
 
-LinearSolverKind ToSolver(LinearSolverOption s) {
-  switch (s) {
+}  // namespace
+
+LinearSolverKind ToLinearSolverKind(LinearSolverOption option) {
+  switch (option) {
     case LinearSolverOption::cg:
       return LinearSolverKind::kCg;
     case LinearSolverOption::cholmod:
@@ -54,7 +56,9 @@ LinearSolverKind ToSolver(LinearSolverOption s) {
   return LinearSolverKind::kCg;
 }
 
-}  // namespace
+TangentKind ToTangentKind(TangentOption option) {
+  return option == TangentOption::exact ? TangentKind::kExact : TangentKind::kCorotational;
+}
 
 void RegularGridTopology::Init() {
   const Eigen::Vector3i size = GridSize(n, Describe());
@@ -188,7 +192,7 @@ void EulerImplicitSolver::Solve(const core::StepContext& context) {
     o.dt = context.dt;
     o.rayleigh_stiffness = rayleighStiffness.value();
     o.rayleigh_mass = rayleighMass.value();
-    o.linear_solver = ToSolver(linearSolver.value());
+    o.linear_solver = ToLinearSolverKind(linearSolver.value());
     o.cg = CgOptions{iterations.value(), std::sqrt(tolerance.value()), threshold.value()};
     o.factor_pcg.refactor_iterations = refactorIterations.value();
     o.num_threads = threads.value();
@@ -212,9 +216,8 @@ void StaticSolver::Solve(const core::StepContext& context) {
     o.force_tolerance = forceTolerance.value();
     o.displacement_tolerance = displacementTolerance.value();
     o.line_search = lineSearch.value();
-    o.tangent =
-        tangent.value() == TangentOption::exact ? TangentKind::kExact : TangentKind::kCorotational;
-    o.linear_solver = ToSolver(linearSolver.value());
+    o.tangent = ToTangentKind(tangent.value());
+    o.linear_solver = ToLinearSolverKind(linearSolver.value());
     solver_ = std::make_unique<StaticNewtonSolver>(*body_, o);
   }
   (void)context;

@@ -23,33 +23,58 @@ std::string_view NewtonStatusName(NewtonStatus status) {
 }
 
 StaticNewtonSolver::StaticNewtonSolver(SoftBody& body, const StaticNewtonOptions& options)
-    : body_(body), options_(options), factor_pcg_(options.factor_pcg) {
+    : body_(&body),
+      options_(options),
+      factor_pcg_(std::make_unique<FactorPcgSolver>(options.factor_pcg)) {
   PLIANT_CHECK_INPUT(options.max_iterations > 0 && options.force_tolerance > 0 &&
                          options.displacement_tolerance > 0,
                      core::SourceLocation{},
                      "StaticSolver: maxIterations, forceTolerance and displacementTolerance must "
                      "be positive");
-  const Eigen::VectorXd& rest = body.fem().rest_positions();
+  Size();
+}
+
+void StaticNewtonSolver::Size() {
+  const Eigen::VectorXd& rest = body_->fem().rest_positions();
   Vec3 lo = Vec3::Constant(INFINITY), hi = Vec3::Constant(-INFINITY);
-  for (int i = 0; i < body.num_nodes(); ++i) {
+  for (int i = 0; i < body_->num_nodes(); ++i) {
     lo = lo.cwiseMin(rest.segment<3>(3 * i));
     hi = hi.cwiseMax(rest.segment<3>(3 * i));
   }
   length_ = (hi - lo).norm();
-  k_ = body.MakeMatrix();
-  const int n = body.num_dofs();
+  k_ = body_->MakeMatrix();
+  const int n = body_->num_dofs();
   f_.resize(n);
   dx_.resize(n);
   x_trial_.resize(n);
   f_trial_.resize(n);
 }
 
+void StaticNewtonSolver::Rebind(SoftBody& body) {
+  const BlockSparseMatrix pattern = body.MakeMatrix();
+  const bool same_pattern =
+      pattern.row_start() == k_.row_start() && pattern.block_col() == k_.block_col();
+  body_ = &body;
+  Size();
+  if (same_pattern) return;
+  if (cholmod_.analyzed()) cholmod_.Analyze(k_);
+  factor_pcg_ = std::make_unique<FactorPcgSolver>(options_.factor_pcg);
+}
+
+int StaticNewtonSolver::num_analyses() const {
+  return cholmod_.num_analyses() + factor_pcg_->cholmod().num_analyses();
+}
+
+int StaticNewtonSolver::num_factorizations() const {
+  return cholmod_.num_factorizations() + factor_pcg_->num_refactorizations();
+}
+
 bool StaticNewtonSolver::SolveLinear(double eta, NewtonReport& report) {
   // Assembles K at the last ComputeForce (the current iterate) and solves K dx = f.
   for (int attempt = 0; attempt < 2; ++attempt) {
     const TangentKind kind = attempt == 0 ? options_.tangent : TangentKind::kCorotational;
-    body_.AssembleStiffness(1.0, kind, k_);
-    body_.FinishSystem(0.0, k_);
+    body_->AssembleStiffness(1.0, kind, k_);
+    body_->FinishSystem(0.0, k_);
     dx_.setZero();
     bool ok = false;
     switch (options_.linear_solver) {
@@ -59,8 +84,8 @@ bool StaticNewtonSolver::SolveLinear(double eta, NewtonReport& report) {
         if (ok) cholmod_.Solve(f_, dx_);
         break;
       case LinearSolverKind::kFactorPcg: {
-        factor_pcg_.set_tolerance(eta);
-        const FactorPcgResult r = factor_pcg_.Solve(k_, f_, dx_);
+        factor_pcg_->set_tolerance(eta);
+        const FactorPcgResult r = factor_pcg_->Solve(k_, f_, dx_);
         ok = r.ok;
         report.linear_iterations += r.iterations;
         report.refactorizations += r.refactorized;
@@ -89,15 +114,15 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
   // displacements, a start away from equilibrium), the initial residual.
   double load = 0;
   {
-    const Eigen::VectorXd f_ext = body_.ExternalLoad();
+    const Eigen::VectorXd f_ext = body_->ExternalLoad();
     load = f_ext.norm();
   }
-  body_.ComputeForce(state.x, f_);
+  body_->ComputeForce(state.x, f_);
   double norm_f = f_.norm();
-  double energy = body_.potential_energy();
+  double energy = body_->potential_energy();
   load = std::max(load, norm_f);
   if (!(load > 0)) load = 1;
-  const bool use_energy = body_.fem().method() != FemMethod::kLarge;
+  const bool use_energy = body_->fem().method() != FemMethod::kLarge;
   for (int it = 0; it < options_.max_iterations; ++it) {
     report.iterations = it + 1;
     if (!std::isfinite(norm_f)) {
@@ -114,11 +139,11 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
     const double energy0 = energy;
     for (int ls = 0;; ++ls) {
       x_trial_ = state.x + alpha * dx_;
-      body_.ComputeForce(x_trial_, f_trial_);
+      body_->ComputeForce(x_trial_, f_trial_);
       const double norm_trial = f_trial_.norm();
       bool accept = !options_.line_search || !(slope > 0);
       if (!accept && use_energy) {
-        accept = body_.potential_energy() <= energy0 - 1e-4 * alpha * slope;
+        accept = body_->potential_energy() <= energy0 - 1e-4 * alpha * slope;
       } else if (!accept) {
         accept = norm_trial <= (1 - 1e-4 * alpha) * norm_f;
       }
@@ -126,12 +151,12 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
         // No sufficient decrease: the full Newton step is the better bet (as without search).
         alpha = 1;
         x_trial_ = state.x + dx_;
-        body_.ComputeForce(x_trial_, f_trial_);
+        body_->ComputeForce(x_trial_, f_trial_);
         accept = true;
       }
       if (accept) {
         norm_f = f_trial_.norm();
-        energy = body_.potential_energy();
+        energy = body_->potential_energy();
         break;
       }
       alpha *= 0.5;
@@ -149,7 +174,7 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
     if (it + 1 == options_.max_iterations) report.status = NewtonStatus::kMaxIterations;
   }
   report.residual = norm_f / load;
-  report.inverted_elements = body_.fem_data().num_inverted;
+  report.inverted_elements = body_->fem_data().num_inverted;
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
 }

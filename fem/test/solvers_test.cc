@@ -1,7 +1,10 @@
 // Linear solvers, masses and the time/static solvers' contracts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <Eigen/Dense>
+#include <memory>
 
 #include "pliant/core/error.h"
 #include "pliant/fem/implicit_euler.h"
@@ -130,6 +133,47 @@ TEST(StaticNewton, ReportsNonConvergenceWithoutThrowing) {
   EXPECT_NO_THROW(r = solver.Solve(state));
   EXPECT_EQ(r.status, NewtonStatus::kMaxIterations);
   EXPECT_EQ(r.iterations, 1);
+}
+
+// A solver rebound to a body rebuilt with another E keeps its symbolic analysis and reaches the
+// same equilibrium as a fresh solver; a cantilever's sag under its weight scales as 1 / E.
+TEST(StaticNewton, RebindToARebuiltBodyKeepsTheAnalysisAndGivesTheFreshSolution) {
+  const TetMesh mesh = MakeRegularGridTetMesh({6, 3, 3}, {0, 0, 0}, {2.5, 1, 1});
+  const std::vector<int> clamp = SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2));
+  auto make_body = [&](double young) {
+    TetFemParameters p = Material(FemMethod::kPolar);
+    p.young_modulus = young;
+    auto body = std::make_unique<SoftBody>(mesh, p, LumpedMassFromDensity(mesh, 100));
+    body->SetFixedNodes(clamp);
+    body->SetGravity(Vec3(0, 0, -9.81));
+    return body;
+  };
+  auto sag = [&](const Eigen::VectorXd& x) {  // largest downward displacement (m)
+    double d = 0;
+    for (size_t i = 0; i < mesh.points.size(); ++i)
+      d = std::max(d, mesh.points[i].z() - x[3 * i + 2]);
+    return d;
+  };
+  for (LinearSolverKind kind : {LinearSolverKind::kCholmod, LinearSolverKind::kFactorPcg}) {
+    StaticNewtonOptions options;
+    options.linear_solver = kind;
+    auto body = make_body(1e5);
+    StaticNewtonSolver solver(*body, options);
+    SoftBodyState state = body->RestState();
+    ASSERT_EQ(solver.Solve(state).status, NewtonStatus::kConverged);
+    const double sag_stiff = sag(state.x);
+    ASSERT_GT(sag_stiff, 0);
+    auto softer = make_body(5e4);
+    solver.Rebind(*softer);
+    SoftBodyState rebound = softer->RestState();
+    ASSERT_EQ(solver.Solve(rebound).status, NewtonStatus::kConverged);
+    EXPECT_EQ(solver.num_analyses(), 1);
+    StaticNewtonSolver fresh(*softer, options);
+    SoftBodyState reference = softer->RestState();
+    ASSERT_EQ(fresh.Solve(reference).status, NewtonStatus::kConverged);
+    EXPECT_LT((rebound.x - reference.x).lpNorm<Eigen::Infinity>(), 1e-9);
+    EXPECT_NEAR(sag(rebound.x) / sag_stiff, 2.0, 0.02);  // small deflection: linear in 1 / E
+  }
 }
 
 TEST(ImplicitEuler, DampedMotionSettlesOnStaticEquilibrium) {

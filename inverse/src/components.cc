@@ -202,19 +202,8 @@ void InverseFemSolver::BwdInit() {
   o.max_iterations = maxIterations.value();
   o.force_tolerance = forceTolerance.value();
   o.displacement_tolerance = displacementTolerance.value();
-  o.tangent = tangent.value() == fem::TangentOption::exact ? fem::TangentKind::kExact
-                                                           : fem::TangentKind::kCorotational;
-  switch (linearSolver.value()) {
-    case fem::LinearSolverOption::cg:
-      o.linear_solver = fem::LinearSolverKind::kCg;
-      break;
-    case fem::LinearSolverOption::cholmod:
-      o.linear_solver = fem::LinearSolverKind::kCholmod;
-      break;
-    case fem::LinearSolverOption::factor_pcg:
-      o.linear_solver = fem::LinearSolverKind::kFactorPcg;
-      break;
-  }
+  o.tangent = fem::ToTangentKind(tangent.value());
+  o.linear_solver = fem::ToLinearSolverKind(linearSolver.value());
   newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
   linearization_ = std::make_unique<QuasiStaticLinearization>(*body_, o.tangent);
   Reset();

@@ -27,6 +27,7 @@
 #include <string>
 #include <utility>
 #include <memory>
+#include <tuple>
 #include <vector>
 
 #include "pliant/fem/block_sparse_matrix.h"
@@ -67,8 +68,8 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                "Start each solve from the last equilibrium (false: from the rest shape)");
   PLIANT_FIELD(fem::LinearSolverOption, linearSolver, fem::LinearSolverOption::factor_pcg, "",
                "Newton's linear solves: factor_pcg (CG preconditioned by the last CHOLMOD "
-               "factor, kept across evaluations: nearby parameters change K little) or cholmod "
-               "(refactorised every iteration); cg is not offered here");
+               "factor, kept across evaluations: nearby parameters change K little), cholmod "
+               "(refactorised every iteration) or cg (Jacobi)");
   PLIANT_FIELD(std::string, status, "", "",
                "Output: converged, max_iterations, linear_solver_failed or bad_model",
                .kind = core::FieldKind::kOutput);
@@ -92,12 +93,9 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
   void Rebuild();
   std::vector<std::pair<const core::BaseField*, std::uint64_t>> watched_;
   fem::Vec3 gravity_ = fem::Vec3::Zero();
-  fem::BlockSparseMatrix k_;
-  fem::CholmodSolver cholmod_;  // direct solves, and the corotational fallback
-  std::unique_ptr<fem::FactorPcgSolver> pcg_;  // factor_pcg; new when the pattern changes
-  std::vector<int> pattern_;  // block rows' starts + block columns of the analysed pattern
-  Eigen::VectorXd f_, dx_, x_trial_, f_trial_;
-  double length_ = 1;
+  // Rebound to each rebuilt body: keeps the CHOLMOD analysis and the last factor.
+  std::unique_ptr<fem::StaticNewtonSolver> newton_;
+  std::tuple<int, double, double, fem::LinearSolverKind> newton_key_;  // its options
 };
 
 }  // namespace pliant::calibration

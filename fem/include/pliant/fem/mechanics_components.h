@@ -157,6 +157,10 @@ class PlaneContact final : public core::Component {
                .kind = core::FieldKind::kOutput);
 };
 
+/// The solver options of the XML fields, for other modules' solver components.
+LinearSolverKind ToLinearSolverKind(LinearSolverOption option);
+TangentKind ToTangentKind(TangentOption option);
+
 /// What both solvers link to and how they build the SoftBody.
 class SoftBodySolverComponent : public core::Component, public core::Solver {
  public:

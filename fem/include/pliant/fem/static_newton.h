@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <string_view>
 
 #include "pliant/fem/block_sparse_matrix.h"
@@ -58,17 +59,25 @@ class StaticNewtonSolver {
   StaticNewtonSolver(SoftBody& body, const StaticNewtonOptions& options);
   /// Iterates from state.x to equilibrium; state.v is left untouched.
   NewtonReport Solve(SoftBodyState& state);
+  /// Solves for `body` from now on (a body rebuilt after a parameter changed). If its matrix
+  /// pattern is the one analysed, the CHOLMOD symbolic analysis and the last factor are kept
+  /// (the factor then preconditions kFactorPcg), else both are redone at the next solve.
+  void Rebind(SoftBody& body);
+
+  int num_analyses() const;        ///< CHOLMOD symbolic analyses so far
+  int num_factorizations() const;  ///< CHOLMOD numeric factorisations so far
 
  private:
   bool SolveLinear(double eta, NewtonReport& report);
-  SoftBody& body_;
+  void Size();
+  SoftBody* body_;
   StaticNewtonOptions options_;
   double length_ = 1;
   BlockSparseMatrix k_;
   Eigen::VectorXd f_, dx_, x_trial_, f_trial_;
   ConjugateGradient cg_;
   CholmodSolver cholmod_;
-  FactorPcgSolver factor_pcg_;
+  std::unique_ptr<FactorPcgSolver> factor_pcg_;  // replaced when the pattern changes
 };
 
 }  // namespace pliant::fem
