@@ -27,24 +27,19 @@ void ComputeComplianceBlocks(fem::CholmodSolver& factor, const std::vector<int>&
   factor.SolveMany(ht, y);
   if (scale != 1.0) y *= scale;
   // W = H Y: each row of H touches at most 9 entries of Y's columns.
-  for (int i = 0; i < na; ++i) {
-    const ConstraintRow& r = actuators.rows[i];
-    for (int j = 0; j < na; ++j) {
-      double s = 0;
-      for (size_t k = 0; k < r.nodes.size(); ++k)
-        s += r.weights[k] * r.direction.dot(y.col(j).segment<3>(3 * r.nodes[k]));
-      w_aa(i, j) = s;
+  auto rows_times_y = [&](const ConstraintRows& rows, Eigen::MatrixXd& w) {
+    for (int i = 0; i < rows.size(); ++i) {
+      const ConstraintRow& r = rows.rows[i];
+      for (int j = 0; j < na; ++j) {
+        double s = 0;
+        for (size_t k = 0; k < r.nodes.size(); ++k)
+          s += r.weights[k] * r.direction.dot(y.col(j).segment<3>(3 * r.nodes[k]));
+        w(i, j) = s;
+      }
     }
-  }
-  for (int i = 0; i < ne; ++i) {
-    const ConstraintRow& r = effectors.rows[i];
-    for (int j = 0; j < na; ++j) {
-      double s = 0;
-      for (size_t k = 0; k < r.nodes.size(); ++k)
-        s += r.weights[k] * r.direction.dot(y.col(j).segment<3>(3 * r.nodes[k]));
-      w_ea(i, j) = s;
-    }
-  }
+  };
+  rows_times_y(actuators, w_aa);
+  rows_times_y(effectors, w_ea);
 }
 
 QuasiStaticLinearization::QuasiStaticLinearization(fem::SoftBody& body, fem::TangentKind tangent)
