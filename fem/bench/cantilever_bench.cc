@@ -88,6 +88,9 @@ void BM_CantileverKernel(benchmark::State& bench, int which) {
       case 4:
         body.FinishSystem(1.001, a);
         break;
+      case 5:  // the step's element pass: forces, rotations and element blocks
+        body.ComputeForceAndStiffness(x, f, 0.0011, a);
+        break;
     }
   }
   bench.counters["blocks"] = a.num_blocks();
@@ -97,6 +100,7 @@ BENCHMARK_CAPTURE(BM_CantileverKernel, assemble, 1)->Unit(benchmark::kMicrosecon
 BENCHMARK_CAPTURE(BM_CantileverKernel, spmv, 2)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_CantileverKernel, cg25, 3)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_CantileverKernel, finish_system, 4)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CantileverKernel, force_and_stiffness, 5)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace pliant::fem

@@ -9,6 +9,10 @@
 #include "pliant/core/error.h"
 #include "pliant/fem/thread_pool.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace pliant::fem {
 namespace {
 
@@ -36,57 +40,111 @@ inline bool EdgeFrame(const Vec3& e1, const Vec3& e2, Mat3* frame) {
   return true;
 }
 
-inline void AddBlock(double* b, const Mat3& k) {
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) b[3 * r + c] += k(r, c);
+// The 10 block pairs (i, j), i <= j, of positions in ElementScatter::order.
+constexpr int kPairI[10] = {0, 0, 0, 0, 1, 1, 1, 2, 2, 3};
+constexpr int kPairJ[10] = {0, 1, 2, 3, 1, 2, 3, 2, 3, 3};
+
+// Local nodes sorted by global index (nodes of a valid tetrahedron are distinct).
+inline std::array<unsigned char, 4> SortedOrder(const std::array<int, 4>& nodes) {
+  std::array<unsigned char, 4> order = {0, 1, 2, 3};
+  for (int i = 1; i < 4; ++i)
+    for (int j = i; j > 0 && nodes[order[j - 1]] > nodes[order[j]]; --j)
+      std::swap(order[j - 1], order[j]);
+  return order;
 }
 
-// Adds the element block K_ab (a <= b locally) to the stored upper triangle: slot >= 0 is the
-// block (n_a, n_b) itself, ~slot the block (n_b, n_a) that holds its transpose.
-inline void AddElementBlock(BlockSparseMatrix& m, int slot, const Mat3& k) {
-  if (slot >= 0) {
-    AddBlock(m.block(slot), k);
-  } else {
-    double* b = m.block(~slot);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) b[3 * r + c] += k(c, r);
-  }
+inline void ToRowMajor(const Mat3& k, double* v) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) v[3 * r + c] = k(r, c);
 }
 
 // K_ab = V (lambda h_a h_b^T + mu h_b h_a^T + mu (g_a . g_b) I), h = R g, passed as
-// sink.Block(4 a + b, K_ab) for a <= b.
+// sink.Block(k, K_ab) for the sorted pairs k (a = order[i], b = order[j]).
 template <class Sink>
-inline void CorotationalBlocks(const TetElement& el, const Mat3& r, double scale, Sink& sink) {
+inline void CorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
+                               const std::array<unsigned char, 4>& order, Sink& sink) {
   const Grad g = Gradients(el);
   Grad hh;
   hh.noalias() = r * g;
   const double vl = scale * el.volume * el.lambda, vm = scale * el.volume * el.mu;
-  for (int a = 0; a < 4; ++a) {
+  int k = 0;
+  for (int i = 0; i < 4; ++i) {
+    const int a = order[i];
     const Vec3 la = vl * hh.col(a), ma = vm * hh.col(a);
-    for (int b = a; b < 4; ++b) {
-      Mat3 k = la * hh.col(b).transpose() + hh.col(b) * ma.transpose();
-      k.diagonal().array() += vm * g.col(a).dot(g.col(b));
-      sink.Block(4 * a + b, k);
+    for (int j = i; j < 4; ++j, ++k) {
+      const int b = order[j];
+      Mat3 kab = la * hh.col(b).transpose() + hh.col(b) * ma.transpose();
+      kab.diagonal().array() += vm * g.col(a).dot(g.col(b));
+      double v[9];
+      ToRowMajor(kab, v);
+      sink.Block(k, v);
     }
   }
 }
 
+// b[0..8] += v[0..8].
+[[gnu::always_inline]] inline void Add9(double* __restrict b, const double* __restrict v) {
+#if defined(__SSE2__)
+  _mm_storeu_pd(b, _mm_add_pd(_mm_loadu_pd(b), _mm_loadu_pd(v)));
+  _mm_storeu_pd(b + 2, _mm_add_pd(_mm_loadu_pd(b + 2), _mm_loadu_pd(v + 2)));
+  _mm_storeu_pd(b + 4, _mm_add_pd(_mm_loadu_pd(b + 4), _mm_loadu_pd(v + 4)));
+  _mm_storeu_pd(b + 6, _mm_add_pd(_mm_loadu_pd(b + 6), _mm_loadu_pd(v + 6)));
+  b[8] += v[8];
+#else
+  for (int i = 0; i < 9; ++i) b[i] += v[i];
+#endif
+}
+
+// v = la hb^T + hb ma^T + c I (row-major), la, ma, hb padded to 4: a block of the large path.
+// The SSE2 pairs form each entry as the scalar loop does (two products, one sum).
+[[gnu::always_inline]] inline void LargeBlock(const double* la, const double* ma, const double* hb,
+                                              double c, double* v) {
+#if defined(__SSE2__)
+  const __m128d h01 = _mm_loadu_pd(hb), h12 = _mm_loadu_pd(hb + 1);
+  const __m128d h20 = _mm_shuffle_pd(h12, h01, 1);
+  const __m128d m01 = _mm_loadu_pd(ma), m12 = _mm_loadu_pd(ma + 1);
+  const __m128d m20 = _mm_shuffle_pd(m12, m01, 1);
+  const __m128d l01 = _mm_loadu_pd(la);
+  const __m128d cc = _mm_set_sd(c);
+  _mm_storeu_pd(v, _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(la[0]), h01),
+                                         _mm_mul_pd(_mm_set1_pd(hb[0]), m01)),
+                              cc));
+  _mm_storeu_pd(v + 2, _mm_add_pd(_mm_mul_pd(l01, h20), _mm_mul_pd(h01, m20)));
+  _mm_storeu_pd(v + 4, _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(la[1]), h12),
+                                             _mm_mul_pd(_mm_set1_pd(hb[1]), m12)),
+                                  cc));
+  _mm_storeu_pd(v + 6, _mm_add_pd(_mm_mul_pd(_mm_set1_pd(la[2]), h01),
+                                  _mm_mul_pd(_mm_set1_pd(hb[2]), m01)));
+  v[8] = (la[2] * hb[2] + hb[2] * ma[2]) + c;
+#else
+  for (int r = 0; r < 3; ++r)
+    for (int q = 0; q < 3; ++q) v[3 * r + q] = la[r] * hb[q] + hb[r] * ma[q];
+  v[0] += c;
+  v[4] += c;
+  v[8] += c;
+#endif
+}
+
 // Writes an element's forces and blocks straight into f and the matrix.
 struct DirectSink {
-  const TetElement& el;
+  const int* nodes;
   double* fp;
-  const std::array<int, 16>* slot;
+  const ElementScatter* scatter;
   BlockSparseMatrix* matrix;
-  void Force(int a, const Vec3& v) { Vec3Map(fp + 3 * el.nodes[a]) += v; }
-  void ForceSub(int a, const Vec3& v) { Vec3Map(fp + 3 * el.nodes[a]) -= v; }
-  void Block(int ab, const Mat3& k) { AddElementBlock(*matrix, (*slot)[ab], k); }
+  void Force(int a, const double* v) {
+    double* f = fp + 3 * nodes[a];
+    f[0] += v[0];
+    f[1] += v[1];
+    f[2] += v[2];
+  }
+  void ForceSub(int a, const double* v) {
+    double* f = fp + 3 * nodes[a];
+    f[0] -= v[0];
+    f[1] -= v[1];
+    f[2] -= v[2];
+  }
+  void Block(int k, const double* v) { Add9(matrix->block(scatter->slot[k]), v); }
 };
-
-inline void AddCorotationalBlocks(const TetElement& el, const Mat3& r, double scale,
-                                  const std::array<int, 16>& slot, BlockSparseMatrix& matrix) {
-  DirectSink sink{el, nullptr, &slot, &matrix};
-  CorotationalBlocks(el, r, scale, sink);
-}
 
 }  // namespace
 
@@ -202,6 +260,137 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
     el.mu = young / (2 * (1 + nu));
     if (!EdgeFrame(dm.col(0), dm.col(1), &el.rest_frame)) el.rest_frame.setIdentity();
   }
+  if (method_ == FemMethod::kLarge) {
+    large_.resize(nt);
+    for (size_t e = 0; e < nt; ++e) {
+      const TetElement& el = elements_[e];
+      LargeElement& le = large_[e];
+      const Vec3& x0 = mesh.points[el.nodes[0]];
+      Mat3 dm;
+      dm << mesh.points[el.nodes[1]] - x0, mesh.points[el.nodes[2]] - x0,
+          mesh.points[el.nodes[3]] - x0;
+      const Mat3 l0 = el.rest_frame * dm;  // upper triangular up to round-off
+      const double l11 = l0(0, 0), l12 = l0(0, 1), l13 = l0(0, 2), l22 = l0(1, 1),
+                   l23 = l0(1, 2), l33 = l0(2, 2);
+      le.m[0] = 1 / l11;
+      le.m[1] = -l12 / (l11 * l22);
+      le.m[2] = (l12 * l23 - l13 * l22) / (l11 * l22 * l33);
+      le.m[3] = 1 / l22;
+      le.m[4] = -l23 / (l22 * l33);
+      le.m[5] = 1 / l33;
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) le.rest[3 * r + c] = el.rest_frame(r, c);
+      le.volume = el.volume;
+      le.lambda_v = el.lambda * el.volume;
+      le.mu_v = el.mu * el.volume;
+      le.nodes = el.nodes;
+      le.order = SortedOrder(el.nodes);
+      const Grad g = Gradients(el);
+      for (int k = 0; k < 10; ++k)
+        le.gg[k] = le.mu_v * g.col(le.order[kPairI[k]]).dot(g.col(le.order[kPairJ[k]]));
+    }
+  }
+}
+
+// The large element in its frames (see LargeElement): returns 1 if inverted, 0 if not, -1
+// (nothing written) when the current edges 01, 02 are degenerate and the general path must run.
+template <bool kStiffness, class Sink>
+[[gnu::always_inline]] inline int TetrahedronFem::LargeElementForce(
+    const LargeElement& el, const double* xp, double scale, Mat3& rotation, Sink& sink,
+    double& energy) {
+  const double* p0 = xp + 3 * el.nodes[0];
+  const double* p1 = xp + 3 * el.nodes[1];
+  const double* p2 = xp + 3 * el.nodes[2];
+  const double* p3 = xp + 3 * el.nodes[3];
+  const double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+  const double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+  const double e3[3] = {p3[0] - p0[0], p3[1] - p0[1], p3[2] - p0[2]};
+  // Current frame R1 (rows ex, ey, ez), as EdgeFrame.
+  const double z[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2],
+                       e1[0] * e2[1] - e1[1] * e2[0]};
+  const double xn = std::sqrt(e1[0] * e1[0] + e1[1] * e1[1] + e1[2] * e1[2]);
+  const double zn = std::sqrt(z[0] * z[0] + z[1] * z[1] + z[2] * z[2]);
+  if (!(zn > 0) || !(xn > 0)) return -1;
+  const double ixn = 1 / xn, izn = 1 / zn;
+  const double ex[3] = {e1[0] * ixn, e1[1] * ixn, e1[2] * ixn};
+  const double ez[3] = {z[0] * izn, z[1] * izn, z[2] * izn};
+  const double ey[3] = {ez[1] * ex[2] - ez[2] * ex[1], ez[2] * ex[0] - ez[0] * ex[2],
+                        ez[0] * ex[1] - ez[1] * ex[0]};
+  // L = R1 D_s (upper triangular) and F0 = L L0^-1 (upper triangular, in the rest frame).
+  const double l12 = ex[0] * e2[0] + ex[1] * e2[1] + ex[2] * e2[2];
+  const double l22 = ey[0] * e2[0] + ey[1] * e2[1] + ey[2] * e2[2];
+  const double l13 = ex[0] * e3[0] + ex[1] * e3[1] + ex[2] * e3[2];
+  const double l23 = ey[0] * e3[0] + ey[1] * e3[1] + ey[2] * e3[2];
+  const double l33 = ez[0] * e3[0] + ez[1] * e3[1] + ez[2] * e3[2];
+  const double* m = el.m;
+  const double f11 = xn * m[0], f12 = xn * m[1] + l12 * m[3];
+  const double f13 = xn * m[2] + l12 * m[4] + l13 * m[5];
+  const double f22 = l22 * m[3], f23 = l22 * m[4] + l23 * m[5], f33 = l33 * m[5];
+  const bool inverted = !(f11 * f22 * f33 > 0);
+  const double e11 = f11 - 1, e22 = f22 - 1, e33 = f33 - 1;
+  const double e12 = 0.5 * f12, e13 = 0.5 * f13, e23 = 0.5 * f23;
+  const double tr = e11 + e22 + e33;
+  energy += el.mu_v * (e11 * e11 + e22 * e22 + e33 * e33 + 2 * (e12 * e12 + e13 * e13 + e23 * e23)) +
+            0.5 * el.lambda_v * tr * tr;
+  // -V sigma_0.
+  const double mu2 = -2 * el.mu_v, ltr = -el.lambda_v * tr;
+  const double s11 = mu2 * e11 + ltr, s22 = mu2 * e22 + ltr, s33 = mu2 * e33 + ltr;
+  const double s12 = mu2 * e12, s13 = mu2 * e13, s23 = mu2 * e23;
+  // t_a = -V sigma_0 (R0 g_a), R0 g_a the rows of L0^-1; f_a = R1^T t_a.
+  const double t1[3] = {s11 * m[0] + s12 * m[1] + s13 * m[2], s12 * m[0] + s22 * m[1] + s23 * m[2],
+                        s13 * m[0] + s23 * m[1] + s33 * m[2]};
+  const double t2[3] = {s12 * m[3] + s13 * m[4], s22 * m[3] + s23 * m[4], s23 * m[3] + s33 * m[4]};
+  const double t3[3] = {s13 * m[5], s23 * m[5], s33 * m[5]};
+  double f1[3], f2[3], f3[3], f0[3];
+#pragma GCC unroll 3
+  for (int c = 0; c < 3; ++c) {
+    f1[c] = t1[0] * ex[c] + t1[1] * ey[c] + t1[2] * ez[c];
+    f2[c] = t2[0] * ex[c] + t2[1] * ey[c] + t2[2] * ez[c];
+    f3[c] = t3[0] * ex[c] + t3[1] * ey[c] + t3[2] * ez[c];
+    f0[c] = f1[c] + f2[c] + f3[c];
+  }
+  sink.Force(1, f1);
+  sink.Force(2, f2);
+  sink.Force(3, f3);
+  sink.ForceSub(0, f0);
+  // R = R1^T R0.
+  const double* r0 = el.rest;
+#pragma GCC unroll 3
+  for (int c = 0; c < 3; ++c) {
+    rotation(0, c) = ex[0] * r0[c] + ey[0] * r0[3 + c] + ez[0] * r0[6 + c];
+    rotation(1, c) = ex[1] * r0[c] + ey[1] * r0[3 + c] + ez[1] * r0[6 + c];
+    rotation(2, c) = ex[2] * r0[c] + ey[2] * r0[3 + c] + ez[2] * r0[6 + c];
+  }
+  if constexpr (kStiffness) {
+    // h_a = R g_a = R1^T (R0 g_a); K_ab = lambda' h_a h_b^T + mu' h_b h_a^T + mu' g_a.g_b I.
+    double h[4][4];  // padded: pairs (h1, h2) load in bounds
+#pragma GCC unroll 3
+    for (int c = 0; c < 3; ++c) {
+      h[1][c] = m[0] * ex[c] + m[1] * ey[c] + m[2] * ez[c];
+      h[2][c] = m[3] * ey[c] + m[4] * ez[c];
+      h[3][c] = m[5] * ez[c];
+      h[0][c] = -(h[1][c] + h[2][c] + h[3][c]);
+    }
+    h[0][3] = h[1][3] = h[2][3] = h[3][3] = 0;
+    const double sl = scale * el.lambda_v, sm = scale * el.mu_v;
+    const double* hs[4] = {h[el.order[0]], h[el.order[1]], h[el.order[2]], h[el.order[3]]};
+    double la[4][4], ma[4][4];
+#pragma GCC unroll 4
+    for (int i = 0; i < 4; ++i) {
+#pragma GCC unroll 4
+      for (int c = 0; c < 4; ++c) {
+        la[i][c] = sl * hs[i][c];
+        ma[i][c] = sm * hs[i][c];
+      }
+    }
+#pragma GCC unroll 10
+    for (int k = 0; k < 10; ++k) {
+      double v[9];
+      LargeBlock(la[kPairI[k]], ma[kPairI[k]], hs[kPairJ[k]], scale * el.gg[k], v);
+      sink.Block(k, v);
+    }
+  }
+  return inverted;
 }
 
 namespace {
@@ -210,92 +399,91 @@ namespace {
 template <bool kStiffness, class Sink>
 inline bool ElementForceTo(const TetElement& el, FemMethod method, const double* xp, Mat3& r,
                            Mat3& stretch, double scale, Sink& sink, double& energy) {
-    const ConstVec3Map x0(xp + 3 * el.nodes[0]);
-    Mat3 ds;
-    ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - x0;
-    ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - x0;
-    ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - x0;
-    const Mat3 F = ds * el.dm_inv;
-    const double det_f = F.determinant();
-    const bool inverted = !(det_f > 0);
-    switch (method) {
-      case FemMethod::kSmall:
-        break;  // r stays identity
-      case FemMethod::kLarge: {
-        Mat3 frame;
-        if (EdgeFrame(ds.col(0), ds.col(1), &frame))
-          r.noalias() = frame.transpose() * el.rest_frame;
-        break;
-      }
-      case FemMethod::kPolar:
-        // Warm start from the previous rotation (exact polar factor at convergence).
-        r = inverted ? InvertibleRotation(F, nullptr) : PolarRotationWarm(F, r);
-        break;
-      case FemMethod::kSvd:
-        r = InvertibleRotation(F, nullptr);
-        break;
+  const ConstVec3Map x0(xp + 3 * el.nodes[0]);
+  Mat3 ds;
+  ds.col(0) = ConstVec3Map(xp + 3 * el.nodes[1]) - x0;
+  ds.col(1) = ConstVec3Map(xp + 3 * el.nodes[2]) - x0;
+  ds.col(2) = ConstVec3Map(xp + 3 * el.nodes[3]) - x0;
+  const Mat3 F = ds * el.dm_inv;
+  const double det_f = F.determinant();
+  const bool inverted = !(det_f > 0);
+  switch (method) {
+    case FemMethod::kSmall:
+      break;  // r stays identity
+    case FemMethod::kLarge: {
+      Mat3 frame;
+      if (EdgeFrame(ds.col(0), ds.col(1), &frame)) r.noalias() = frame.transpose() * el.rest_frame;
+      break;
     }
-    Mat3 rtf;
-    rtf.noalias() = r.transpose() * F;
-    Mat3 eps = 0.5 * (rtf + rtf.transpose());
-    if (method == FemMethod::kPolar || method == FemMethod::kSvd) stretch = eps;
-    eps.diagonal().array() -= 1.0;
-    const double tr = eps.trace();
-    energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * tr * tr);
-    Mat3 sigma = (2 * el.mu) * eps;
-    sigma.diagonal().array() += el.lambda * tr;
-    Mat3 h;
-    h.noalias() = (r * sigma) * el.dm_inv.transpose();
-    h *= -el.volume;
-    sink.Force(1, h.col(0));
-    sink.Force(2, h.col(1));
-    sink.Force(3, h.col(2));
-    sink.ForceSub(0, Vec3(h.col(0) + h.col(1) + h.col(2)));
-    if constexpr (kStiffness) CorotationalBlocks(el, r, scale, sink);
-    return inverted;
-}
-
-template <bool kStiffness>
-inline bool ElementForce(const TetElement& el, FemMethod method, const double* xp, Mat3& r,
-                         Mat3& stretch, double* fp, double scale, const std::array<int, 16>* slot,
-                         BlockSparseMatrix* matrix, double& energy) {
-  DirectSink sink{el, fp, slot, matrix};
-  return ElementForceTo<kStiffness>(el, method, xp, r, stretch, scale, sink, energy);
+    case FemMethod::kPolar:
+      // Warm start from the previous rotation (exact polar factor at convergence).
+      r = inverted ? InvertibleRotation(F, nullptr) : PolarRotationWarm(F, r);
+      break;
+    case FemMethod::kSvd:
+      r = InvertibleRotation(F, nullptr);
+      break;
+  }
+  Mat3 rtf;
+  rtf.noalias() = r.transpose() * F;
+  Mat3 eps = 0.5 * (rtf + rtf.transpose());
+  if (method == FemMethod::kPolar || method == FemMethod::kSvd) stretch = eps;
+  eps.diagonal().array() -= 1.0;
+  const double tr = eps.trace();
+  energy += el.volume * (el.mu * eps.squaredNorm() + 0.5 * el.lambda * tr * tr);
+  Mat3 sigma = (2 * el.mu) * eps;
+  sigma.diagonal().array() += el.lambda * tr;
+  Mat3 h;
+  h.noalias() = (r * sigma) * el.dm_inv.transpose();
+  h *= -el.volume;
+  const Vec3 h0 = h.col(0) + h.col(1) + h.col(2);
+  sink.Force(1, h.col(0).data());
+  sink.Force(2, h.col(1).data());
+  sink.Force(3, h.col(2).data());
+  sink.ForceSub(0, h0.data());
+  if constexpr (kStiffness) CorotationalBlocks(el, r, scale, sink.scatter->order, sink);
+  return inverted;
 }
 
 // For an element touching nodes that another thread's elements touch too: its contributions
 // to those nodes (and to blocks between two such nodes) are kept in `buffer` (12 force values,
-// then 9 per block 4 a + b), added afterwards in element order; the others go straight in.
+// then 9 per block pair k), added afterwards in element order; the others go straight in.
 struct SplitSink {
-  const TetElement& el;
+  const int* nodes;
   double* fp;
-  const std::array<int, 16>* slot;
+  const ElementScatter* scatter;
   BlockSparseMatrix* matrix;
-  unsigned shared;  // bit a: node a shared; bit 4 + ab: block ab shared
+  unsigned shared;  // bit a: node a shared; bit 4 + k: block pair k shared
   double* buffer;
-  void Force(int a, const Vec3& v) {
+  void Force(int a, const double* v) {
     if (shared >> a & 1u) {
-      Vec3Map(buffer + 3 * a) = v;
+      std::copy_n(v, 3, buffer + 3 * a);
     } else {
-      Vec3Map(fp + 3 * el.nodes[a]) += v;
+      double* f = fp + 3 * nodes[a];
+      f[0] += v[0];
+      f[1] += v[1];
+      f[2] += v[2];
     }
   }
-  void ForceSub(int a, const Vec3& v) {  // node 0; the sign is applied when flushing
+  void ForceSub(int a, const double* v) {  // node 0; the sign is applied when flushing
     if (shared >> a & 1u) {
-      Vec3Map(buffer + 3 * a) = v;
+      std::copy_n(v, 3, buffer + 3 * a);
     } else {
-      Vec3Map(fp + 3 * el.nodes[a]) -= v;
+      double* f = fp + 3 * nodes[a];
+      f[0] -= v[0];
+      f[1] -= v[1];
+      f[2] -= v[2];
     }
   }
-  void Block(int ab, const Mat3& k) {
-    if (shared >> (4 + ab) & 1u) {
-      Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(buffer + 12 + 9 * ab) = k;
+  void Block(int k, const double* v) {
+    if (shared >> (4 + k) & 1u) {
+      std::copy_n(v, 9, buffer + 12 + 9 * k);
     } else {
-      AddElementBlock(*matrix, (*slot)[ab], k);
+      double* b = matrix->block(scatter->slot[k]);
+      for (int i = 0; i < 9; ++i) b[i] += v[i];
     }
   }
 };
-constexpr int kSplitBuffer = 12 + 9 * 16;
+constexpr int kSplitBuffer = 12 + 9 * 10;
 
 }  // namespace
 
@@ -309,7 +497,7 @@ TetFemData TetrahedronFem::MakeData() const {
 
 template <bool kStiffness>
 void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
-                               double scale, const std::array<int, 16>* slots,
+                               double scale, const ElementScatter* slots,
                                BlockSparseMatrix* matrix) const {
   PLIANT_ASSERT(x.size() == 3 * num_nodes_ && f.size() == 3 * num_nodes_);
   PLIANT_ASSERT(data.rotation.size() == elements_.size());
@@ -319,9 +507,18 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
   double energy = 0;
   const int ne = num_elements();
   for (int e = 0; e < ne; ++e) {
-    const bool inverted = ElementForce<kStiffness>(elements_[e], method_, xp, data.rotation[e],
-                                                   data.stretch[e], fp, scale,
-                                                   kStiffness ? slots + e : nullptr, matrix, energy);
+    const TetElement& el = elements_[e];
+    int inverted = -1;
+    if (method_ == FemMethod::kLarge) {
+      DirectSink sink{large_[e].nodes.data(), fp, kStiffness ? slots + e : nullptr, matrix};
+      inverted = LargeElementForce<kStiffness>(large_[e], xp, scale, data.rotation[e], sink,
+                                               energy);
+    }
+    if (inverted < 0) {
+      DirectSink sink{el.nodes.data(), fp, kStiffness ? slots + e : nullptr, matrix};
+      inverted = ElementForceTo<kStiffness>(el, method_, xp, data.rotation[e], data.stretch[e],
+                                            scale, sink, energy);
+    }
     num_inverted += inverted;
     data.inverted[e] = inverted;
   }
@@ -332,9 +529,8 @@ void TetrahedronFem::ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen
 template <bool kStiffness>
 void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& data,
                                        Eigen::VectorXd& f, double scale,
-                                       const std::array<int, 16>* slots,
-                                       BlockSparseMatrix* matrix, ThreadPool& pool,
-                                       ElementSchedule& schedule) const {
+                                       const ElementScatter* slots, BlockSparseMatrix* matrix,
+                                       ThreadPool& pool, ElementSchedule& schedule) const {
   PLIANT_ASSERT(x.size() == 3 * num_nodes_ && f.size() == 3 * num_nodes_);
   PLIANT_ASSERT(data.rotation.size() == elements_.size());
   PLIANT_ASSERT(schedule.num_threads() == pool.size());
@@ -344,26 +540,34 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
   // Each thread runs its element range in order. A node (block) touched by one range only
   // receives its sums in the serial order; the shared ones are buffered and added below in
   // element order, so the result is the serial one exactly.
+  auto element = [&](int e, auto& sink, double& term) {
+    int inverted = -1;
+    if (method_ == FemMethod::kLarge)
+      inverted = LargeElementForce<kStiffness>(large_[e], xp, scale, data.rotation[e], sink, term);
+    if (inverted < 0)
+      inverted = ElementForceTo<kStiffness>(elements_[e], method_, xp, data.rotation[e],
+                                            data.stretch[e], scale, sink, term);
+    return inverted;
+  };
   pool.Run([&](int t) {
     int inverted_count = 0;
     for (int e = schedule.range[t]; e < schedule.range[t + 1]; ++e) {
-      const TetElement& el = elements_[e];
       const int split = schedule.split_index[e];
+      const int* nodes = elements_[e].nodes.data();
+      const ElementScatter* scatter = kStiffness ? slots + e : nullptr;
       double term = 0;
-      bool inverted;
+      int inverted;
       if (split < 0) {
-        DirectSink sink{el, fp, kStiffness ? slots + e : nullptr, matrix};
-        inverted = ElementForceTo<kStiffness>(el, method_, xp, data.rotation[e], data.stretch[e],
-                                              scale, sink, term);
+        DirectSink sink{nodes, fp, scatter, matrix};
+        inverted = element(e, sink, term);
       } else {
-        SplitSink sink{el,
+        SplitSink sink{nodes,
                        fp,
-                       kStiffness ? slots + e : nullptr,
+                       scatter,
                        matrix,
                        schedule.shared[split],
                        schedule.buffer.data() + kSplitBuffer * static_cast<size_t>(split)};
-        inverted = ElementForceTo<kStiffness>(el, method_, xp, data.rotation[e], data.stretch[e],
-                                              scale, sink, term);
+        inverted = element(e, sink, term);
       }
       energy[e] = term;
       inverted_count += inverted;
@@ -380,11 +584,10 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
     for (int a = 1; a < 4; ++a)
       if (shared >> a & 1u) Vec3Map(fp + 3 * el.nodes[a]) += ConstVec3Map(buf + 3 * a);
     if constexpr (kStiffness) {
-      for (int ab = 0; ab < 16; ++ab) {
-        if (!(shared >> (4 + ab) & 1u)) continue;
-        const Mat3 k = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(
-            buf + 12 + 9 * ab);
-        AddElementBlock(*matrix, slots[e][ab], k);
+      for (int k = 0; k < 10; ++k) {
+        if (!(shared >> (4 + k) & 1u)) continue;
+        double* b = matrix->block(slots[e].slot[k]);
+        for (int q = 0; q < 9; ++q) b[q] += buf[12 + 9 * k + q];
       }
     }
   }
@@ -414,9 +617,10 @@ ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads) const {
     for (int a = 0; a < 4; ++a)
       if (owner[elements_[e].nodes[a]] == -2) shared |= 1u << a;
     if (shared == 0) continue;
-    for (int a = 0; a < 4; ++a)
-      for (int b = a; b < 4; ++b)
-        if ((shared >> a & 1u) && (shared >> b & 1u)) shared |= 1u << (4 + 4 * a + b);
+    const std::array<unsigned char, 4> order = SortedOrder(elements_[e].nodes);
+    for (int k = 0; k < 10; ++k)
+      if ((shared >> order[kPairI[k]] & 1u) && (shared >> order[kPairJ[k]] & 1u))
+        shared |= 1u << (4 + k);
     s.split_index[e] = static_cast<int>(s.split.size());
     s.split.push_back(e);
     s.shared.push_back(shared);
@@ -434,7 +638,7 @@ void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,
 
 void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
                                           Eigen::VectorXd& f, double scale,
-                                          std::span<const std::array<int, 16>> slots,
+                                          std::span<const ElementScatter> slots,
                                           BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
   ForceLoop<true>(x, data, f, scale, slots.data(), &matrix);
@@ -442,7 +646,7 @@ void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& 
 
 void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
                                           Eigen::VectorXd& f, double scale,
-                                          std::span<const std::array<int, 16>> slots,
+                                          std::span<const ElementScatter> slots,
                                           BlockSparseMatrix& matrix, ThreadPool* pool,
                                           ElementSchedule* schedule) const {
   if (pool == nullptr || pool->size() == 1 || schedule == nullptr) {
@@ -453,25 +657,23 @@ void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& 
   ForceLoopParallel<true>(x, data, f, scale, slots.data(), &matrix, *pool, *schedule);
 }
 
-std::vector<std::array<int, 16>> TetrahedronFem::ElementSlots(
-    const BlockSparseMatrix& matrix) const {
+std::vector<ElementScatter> TetrahedronFem::ElementSlots(const BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(matrix.num_block_rows() == num_nodes_);
-  std::vector<std::array<int, 16>> slots(elements_.size());
+  std::vector<ElementScatter> slots(elements_.size());
   for (size_t e = 0; e < elements_.size(); ++e) {
-    for (int a = 0; a < 4; ++a) {
-      for (int b = 0; b < 4; ++b) {
-        const int na = elements_[e].nodes[a], nb = elements_[e].nodes[b];
-        const int k = na <= nb ? matrix.BlockIndex(na, nb) : matrix.BlockIndex(nb, na);
-        PLIANT_ASSERT(k >= 0, "matrix pattern lacks an element block");
-        slots[e][4 * a + b] = na <= nb ? k : ~k;
-      }
+    const std::array<int, 4>& nodes = elements_[e].nodes;
+    ElementScatter& s = slots[e];
+    s.order = SortedOrder(nodes);
+    for (int k = 0; k < 10; ++k) {
+      s.slot[k] = matrix.BlockIndex(nodes[s.order[kPairI[k]]], nodes[s.order[kPairJ[k]]]);
+      PLIANT_ASSERT(s.slot[k] >= 0, "matrix pattern lacks an element block");
     }
   }
   return slots;
 }
 
 void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, double scale,
-                                  std::span<const std::array<int, 16>> slots,
+                                  std::span<const ElementScatter> slots,
                                   BlockSparseMatrix& matrix) const {
   PLIANT_ASSERT(slots.size() == elements_.size());
   const bool exact =
@@ -480,44 +682,46 @@ void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, doub
   for (int e = 0; e < ne; ++e) {
     const TetElement& el = elements_[e];
     const Mat3& r = data.rotation[e];
-    const Grad g = Gradients(el);
-    const double v = el.volume * scale;
-    const std::array<int, 16>& slot = slots[e];
-    if (exact) {
-      // K_ab = V (2 mu (g_a . g_b) I + lambda h_a h_b^T + c G_a M^-1 G_b^T), with h = R g,
-      // G_a = R [g_a]x, M = tr(S) I - S, c = lambda tr(S - I) - 2 mu: the dR term of the
-      // header's dP, written per block (dR g_a = -R [g_a]x w, w = -M^-1 G_b^T dx_b).
-      const Mat3& s = data.stretch[e];
-      const double tr_s = s.trace();
-      Mat3 m = -s;
-      m.diagonal().array() += tr_s;
-      const double det_m = m.determinant();
-      // (tr S I - S) is singular only when two singular values sum to zero (flattened
-      // element); there the rotation derivative is undefined and is left out.
-      const bool has_dr = std::abs(det_m) > 1e-12 * std::pow(std::abs(tr_s) + 1e-300, 3);
-      const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
-      const Mat3 m_inv = has_dr ? Mat3(coef * m.inverse()) : Mat3::Zero();
-      Grad hh;
-      hh.noalias() = r * g;
-      Mat3 ga[4], qa[4];
-      for (int a = 0; a < 4; ++a) {
-        Mat3 gx;
-        gx << 0, -g(2, a), g(1, a), g(2, a), 0, -g(0, a), -g(1, a), g(0, a), 0;
-        ga[a].noalias() = r * gx;
-        qa[a].noalias() = ga[a] * m_inv;
-      }
-      for (int a = 0; a < 4; ++a) {
-        for (int b = a; b < 4; ++b) {
-          Mat3 k;
-          k.noalias() = qa[a] * ga[b].transpose();
-          k.noalias() += el.lambda * hh.col(a) * hh.col(b).transpose();
-          k.diagonal().array() += 2 * el.mu * g.col(a).dot(g.col(b));
-          AddElementBlock(matrix, slot[4 * a + b], v * k);
-        }
-      }
+    const ElementScatter& scatter = slots[e];
+    DirectSink sink{el.nodes.data(), nullptr, &scatter, &matrix};
+    if (!exact) {
+      CorotationalBlocks(el, r, scale, scatter.order, sink);
       continue;
     }
-    AddCorotationalBlocks(el, r, scale, slot, matrix);
+    // K_ab = V (2 mu (g_a . g_b) I + lambda h_a h_b^T + c G_a M^-1 G_b^T), with h = R g,
+    // G_a = R [g_a]x, M = tr(S) I - S, c = lambda tr(S - I) - 2 mu: the dR term of the
+    // header's dP, written per block (dR g_a = -R [g_a]x w, w = -M^-1 G_b^T dx_b).
+    const Grad g = Gradients(el);
+    const double v = el.volume * scale;
+    const Mat3& s = data.stretch[e];
+    const double tr_s = s.trace();
+    Mat3 m = -s;
+    m.diagonal().array() += tr_s;
+    const double det_m = m.determinant();
+    // (tr S I - S) is singular only when two singular values sum to zero (flattened
+    // element); there the rotation derivative is undefined and is left out.
+    const bool has_dr = std::abs(det_m) > 1e-12 * std::pow(std::abs(tr_s) + 1e-300, 3);
+    const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
+    const Mat3 m_inv = has_dr ? Mat3(coef * m.inverse()) : Mat3::Zero();
+    Grad hh;
+    hh.noalias() = r * g;
+    Mat3 ga[4], qa[4];
+    for (int a = 0; a < 4; ++a) {
+      Mat3 gx;
+      gx << 0, -g(2, a), g(1, a), g(2, a), 0, -g(0, a), -g(1, a), g(0, a), 0;
+      ga[a].noalias() = r * gx;
+      qa[a].noalias() = ga[a] * m_inv;
+    }
+    for (int k = 0; k < 10; ++k) {
+      const int a = scatter.order[kPairI[k]], b = scatter.order[kPairJ[k]];
+      Mat3 kab;
+      kab.noalias() = qa[a] * ga[b].transpose();
+      kab.noalias() += el.lambda * hh.col(a) * hh.col(b).transpose();
+      kab.diagonal().array() += 2 * el.mu * g.col(a).dot(g.col(b));
+      double out[9];
+      ToRowMajor(v * kab, out);
+      sink.Block(k, out);
+    }
   }
 }
 

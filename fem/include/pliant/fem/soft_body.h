@@ -99,7 +99,7 @@ class SoftBody {
   double potential_energy_ = 0;
   int num_contacts_ = 0;
   BlockSparseMatrix pattern_;
-  std::vector<std::array<int, 16>> slots_;
+  std::vector<ElementScatter> slots_;
   ElementSchedule schedule_;  // for the last pool size used (empty until then)
 };
 

@@ -69,6 +69,15 @@ struct TetElement {
   double lambda, mu;  ///< Lamé coefficients (Pa)
 };
 
+/// Where one element's blocks go in a BlockSparseMatrix (upper block triangle). `order` lists
+/// the element's local nodes sorted by global index; slot[k] is the stored block of the pair
+/// (order[i], order[j]), i <= j, k running over (0,0) (0,1) (0,2) (0,3) (1,1) (1,2) (1,3) (2,2)
+/// (2,3) (3,3). Since n_order[i] <= n_order[j], every element block lands untransposed.
+struct ElementScatter {
+  std::array<int, 10> slot;
+  std::array<unsigned char, 4> order;
+};
+
 /// Per-step data of the force field.
 struct TetFemData {
   std::vector<Mat3> rotation;           ///< #T element rotations R (rest -> current)
@@ -88,7 +97,7 @@ struct ElementSchedule {
   std::vector<int> range;        ///< num_threads + 1 element offsets
   std::vector<int> split_index;  ///< #T: index into split, or -1
   std::vector<int> split;        ///< elements touching a shared node, ascending
-  std::vector<unsigned> shared;  ///< per split element: bit a node a, bit 4 + 4a + b block ab
+  std::vector<unsigned> shared;  ///< per split element: bit a node a, bit 4 + k block pair k
   std::vector<double> buffer, energy;
   std::vector<int> inverted;
   int num_threads() const { return range.empty() ? 0 : static_cast<int>(range.size()) - 1; }
@@ -111,24 +120,23 @@ class TetrahedronFem {
   /// f += elastic forces at positions x (3N), updating data's rotations. No allocation.
   void AddForce(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f) const;
 
-  /// Element slots in `matrix` (block (a, b) at 4 a + b; ~slot when the stored block is
-  /// (n_b, n_a)), computed once.
-  std::vector<std::array<int, 16>> ElementSlots(const BlockSparseMatrix& matrix) const;
+  /// Each element's scatter into `matrix` (computed once per pattern).
+  std::vector<ElementScatter> ElementSlots(const BlockSparseMatrix& matrix) const;
 
   /// matrix += scale * K, K = -df/dx at the state of the last AddForce (symmetric: the upper
   /// triangle is what is added). No allocation.
   void AddStiffness(const TetFemData& data, TangentKind kind, double scale,
-                    std::span<const std::array<int, 16>> slots, BlockSparseMatrix& matrix) const;
+                    std::span<const ElementScatter> slots, BlockSparseMatrix& matrix) const;
 
   /// AddForce and AddStiffness(kCorotational) in one pass over the elements (the implicit
   /// Euler step's need: element data and rotations are touched once).
   void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
-                            double scale, std::span<const std::array<int, 16>> slots,
+                            double scale, std::span<const ElementScatter> slots,
                             BlockSparseMatrix& matrix) const;
   /// The same on a pool's threads with a schedule from MakeElementSchedule(pool->size())
   /// (serial, as above, when pool is null or has one thread); the same result exactly.
   void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
-                            double scale, std::span<const std::array<int, 16>> slots,
+                            double scale, std::span<const ElementScatter> slots,
                             BlockSparseMatrix& matrix, ThreadPool* pool,
                             ElementSchedule* schedule) const;
   ElementSchedule MakeElementSchedule(int num_threads) const;
@@ -143,14 +151,29 @@ class TetrahedronFem {
  private:
   template <bool kStiffness>
   void ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
-                 const std::array<int, 16>* slots, BlockSparseMatrix* matrix) const;
+                 const ElementScatter* slots, BlockSparseMatrix* matrix) const;
   template <bool kStiffness>
   void ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
-                         double scale, const std::array<int, 16>* slots,
-                         BlockSparseMatrix* matrix, ThreadPool& pool,
-                         ElementSchedule& schedule) const;
+                         double scale, const ElementScatter* slots, BlockSparseMatrix* matrix,
+                         ThreadPool& pool, ElementSchedule& schedule) const;
+  // Method `large` in the element's frames, where the edge matrices are upper triangular:
+  // R0 D_m = L0 at rest and R1 D_s = L now (R0, R1: SOFA's QR frames), so R^T F = R0^T (L L0^-1)
+  // R0, the forces are f_a = -V R1^T sigma0 (R0 g_a) with sigma0 the stress in the rest frame,
+  // and R g_a = R1^T (R0 g_a), where the R0 g_a are the rows of L0^-1 (3, 2 and 1 non-zeros).
+  struct LargeElement {
+    double m[6];                    // L0^-1: m11 m12 m13 m22 m23 m33
+    double rest[9];                 // R0, row-major (its rows are the rest frame's axes)
+    double volume, lambda_v, mu_v;  // V, lambda V, mu V
+    double gg[10];                  // mu V g_a . g_b over the sorted pairs (ElementScatter's order)
+    std::array<int, 4> nodes;
+    std::array<unsigned char, 4> order;
+  };
+  template <bool kStiffness, class Sink>
+  static int LargeElementForce(const LargeElement& el, const double* xp, double scale,
+                               Mat3& rotation, Sink& sink, double& energy);
   int num_nodes_ = 0;
   FemMethod method_;
+  std::vector<LargeElement> large_;  // method large only
   Eigen::VectorXd rest_;
   std::vector<TetElement> elements_;
 };
