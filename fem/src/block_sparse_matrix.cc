@@ -5,7 +5,108 @@
 #include "pliant/core/error.h"
 #include "pliant/fem/thread_pool.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace pliant::fem {
+namespace {
+
+// The kernels of the symmetric block product, in two lanes (SSE2, the x86-64 baseline; the
+// scalar fallback forms the same sums in the same order). A block row i accumulates the
+// element-wise products b_rc x_j[c] of its blocks in four lane pairs and one scalar, the flat
+// row-major block (b0 b1)(b2 b3)(b4 b5)(b6 b7) b8 against (x0 x1)(x2 x0)(x1 x2)(x0 x1) x2, and
+// sums the lanes of each block row once at the end of the row; the transposed product
+// y_j += B^T x_i combines the block's rows (b0 b1)(b3 b4)(b6 b7) and b2 b5 b8.
+#if defined(__SSE2__)
+struct RowSum {
+  __m128d a0 = _mm_setzero_pd(), a1 = _mm_setzero_pd(), a2 = _mm_setzero_pd(),
+          a3 = _mm_setzero_pd();
+  double a8 = 0;
+  [[gnu::always_inline]] void AddTo(double* y) const {
+    double l0[2], l1[2], l2[2], l3[2];
+    _mm_storeu_pd(l0, a0);
+    _mm_storeu_pd(l1, a1);
+    _mm_storeu_pd(l2, a2);
+    _mm_storeu_pd(l3, a3);
+    y[0] += (l0[0] + l0[1]) + l1[0];
+    y[1] += (l1[1] + l2[0]) + l2[1];
+    y[2] += (l3[0] + l3[1]) + a8;
+  }
+};
+struct RowVector {  // x_i, broadcast
+  __m128d x0, x1, x2;
+  double s0, s1, s2;
+  explicit RowVector(const double* x)
+      : x0(_mm_set1_pd(x[0])),
+        x1(_mm_set1_pd(x[1])),
+        x2(_mm_set1_pd(x[2])),
+        s0(x[0]),
+        s1(x[1]),
+        s2(x[2]) {}
+};
+// sum += B x_j (kTransposed: and y_j += B^T x_i); each block value is loaded once.
+template <bool kTransposed>
+[[gnu::always_inline]] inline void BlockProduct(const double* __restrict b,
+                                                const double* __restrict xj, const RowVector& x,
+                                                RowSum& sum, double* __restrict yj) {
+  const __m128d b01 = _mm_loadu_pd(b), b23 = _mm_loadu_pd(b + 2), b45 = _mm_loadu_pd(b + 4),
+                b67 = _mm_loadu_pd(b + 6);
+  const double b8 = b[8];
+  const __m128d xa = _mm_loadu_pd(xj), xc = _mm_loadu_pd(xj + 1);
+  const __m128d xb = _mm_shuffle_pd(xc, xa, 1);  // (x2, x0)
+  sum.a0 = _mm_add_pd(sum.a0, _mm_mul_pd(b01, xa));
+  sum.a1 = _mm_add_pd(sum.a1, _mm_mul_pd(b23, xb));
+  sum.a2 = _mm_add_pd(sum.a2, _mm_mul_pd(b45, xc));
+  sum.a3 = _mm_add_pd(sum.a3, _mm_mul_pd(b67, xa));
+  sum.a8 += b8 * _mm_cvtsd_f64(_mm_unpackhi_pd(xc, xc));  // x2
+  if constexpr (kTransposed) {
+    const __m128d b34 = _mm_shuffle_pd(b23, b45, 1);  // (b3, b4)
+    const __m128d v =
+        _mm_add_pd(_mm_add_pd(_mm_mul_pd(b01, x.x0), _mm_mul_pd(b34, x.x1)), _mm_mul_pd(b67, x.x2));
+    _mm_storeu_pd(yj, _mm_add_pd(_mm_loadu_pd(yj), v));
+    const double b2 = _mm_cvtsd_f64(b23), b5 = _mm_cvtsd_f64(_mm_unpackhi_pd(b45, b45));
+    yj[2] += (b2 * x.s0 + b5 * x.s1) + b8 * x.s2;
+  }
+}
+#else
+struct RowSum {
+  double a[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  void AddTo(double* y) const {
+    y[0] += (a[0] + a[1]) + a[2];
+    y[1] += (a[3] + a[4]) + a[5];
+    y[2] += (a[6] + a[7]) + a[8];
+  }
+};
+struct RowVector {
+  double s0, s1, s2;
+  explicit RowVector(const double* x) : s0(x[0]), s1(x[1]), s2(x[2]) {}
+};
+template <bool kTransposed>
+inline void BlockProduct(const double* __restrict b, const double* __restrict xj,
+                         const RowVector& x, RowSum& sum, double* __restrict yj) {
+  for (int k = 0; k < 9; ++k) sum.a[k] += b[k] * xj[k % 3];
+  if constexpr (kTransposed) {
+    const double v0 = (b[0] * x.s0 + b[3] * x.s1) + b[6] * x.s2;
+    const double v1 = (b[1] * x.s0 + b[4] * x.s1) + b[7] * x.s2;
+    yj[0] += v0;
+    yj[1] += v1;
+    yj[2] += (b[2] * x.s0 + b[5] * x.s1) + b[8] * x.s2;
+  }
+}
+#endif
+
+// y_j += B^T x_i alone (the transposed products of rows owned by another thread).
+inline void TransposedProduct(const double* __restrict b, const RowVector& x,
+                              double* __restrict yj) {
+  const double v0 = (b[0] * x.s0 + b[3] * x.s1) + b[6] * x.s2;
+  const double v1 = (b[1] * x.s0 + b[4] * x.s1) + b[7] * x.s2;
+  yj[0] += v0;
+  yj[1] += v1;
+  yj[2] += (b[2] * x.s0 + b[5] * x.s1) + b[8] * x.s2;
+}
+
+}  // namespace
 
 BlockSparseMatrix BlockSparseMatrix::FromTetrahedra(int num_nodes,
                                                     std::span<const Tetra> tetrahedra) {
@@ -75,31 +176,81 @@ Eigen::VectorXd BlockSparseMatrix::Diagonal() const {
 
 void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const {
   PLIANT_ASSERT(x.size() == rows() && y.size() == rows() && x.data() != y.data());
-  const double* xv = x.data();
-  double* yv = y.data();
-  const double* v = values_.data();
+  const double* __restrict xv = x.data();
+  double* __restrict yv = y.data();
+  const double* __restrict v = values_.data();
+  const int* __restrict rs = row_start_.data();
+  const int* __restrict col = col_.data();
   std::fill_n(yv, 3 * n_, 0.0);
   for (int i = 0; i < n_; ++i) {
-    const double x0 = xv[3 * i], x1 = xv[3 * i + 1], x2 = xv[3 * i + 2];
-    const double* d = v + 9 * static_cast<size_t>(row_start_[i]);
-    double y0 = d[0] * x0 + d[1] * x1 + d[2] * x2;
-    double y1 = d[3] * x0 + d[4] * x1 + d[5] * x2;
-    double y2 = d[6] * x0 + d[7] * x1 + d[8] * x2;
-    for (int k = row_start_[i] + 1; k < row_start_[i + 1]; ++k) {
-      const double* b = v + 9 * static_cast<size_t>(k);
-      const double* xj = xv + 3 * col_[k];
-      double* yj = yv + 3 * col_[k];
-      y0 += b[0] * xj[0] + b[1] * xj[1] + b[2] * xj[2];
-      y1 += b[3] * xj[0] + b[4] * xj[1] + b[5] * xj[2];
-      y2 += b[6] * xj[0] + b[7] * xj[1] + b[8] * xj[2];
-      yj[0] += b[0] * x0 + b[3] * x1 + b[6] * x2;
-      yj[1] += b[1] * x0 + b[4] * x1 + b[7] * x2;
-      yj[2] += b[2] * x0 + b[5] * x1 + b[8] * x2;
+    const double* xi = xv + 3 * i;
+    const RowVector xr(xi);
+    RowSum sum;
+    const int begin = rs[i], end = rs[i + 1];
+    BlockProduct<false>(v + 9 * static_cast<size_t>(begin), xi, xr, sum, nullptr);
+    for (int k = begin + 1; k < end; ++k) {
+      const int j = col[k];
+      BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
     }
-    yv[3 * i] += y0;
-    yv[3 * i + 1] += y1;
-    yv[3 * i + 2] += y2;
+    sum.AddTo(yv + 3 * i);
   }
+}
+
+double BlockDot(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  PLIANT_ASSERT(a.size() == b.size() && a.size() % 3 == 0);
+  const double* __restrict ap = a.data();
+  const double* __restrict bp = b.data();
+  double s0 = 0, s1 = 0, s2 = 0;
+  for (Eigen::Index k = 0; k < a.size(); k += 3) {
+    s0 += ap[k] * bp[k];
+    s1 += ap[k + 1] * bp[k + 1];
+    s2 += ap[k + 2] * bp[k + 2];
+  }
+  return (s0 + s1) + s2;
+}
+
+double BlockSparseMatrix::UpdateMultiplyDot(const Eigen::VectorXd& z, double beta,
+                                            Eigen::VectorXd& p, Eigen::VectorXd& y) const {
+  PLIANT_ASSERT(z.size() == rows() && p.size() == rows() && y.size() == rows());
+  PLIANT_ASSERT(z.data() != p.data() && p.data() != y.data());
+  const double* __restrict zv = z.data();
+  double* __restrict pv = p.data();
+  double* __restrict yv = y.data();
+  const double* __restrict v = values_.data();
+  const int* __restrict rs = row_start_.data();
+  const int* __restrict col = col_.data();
+  std::fill_n(yv, 3 * n_, 0.0);
+  // p is updated just ahead of its first use: row i reads p at columns i..col[end - 1].
+  int ready = 0;
+  auto update_to = [&](int last) {
+    if (beta == 0) {
+      for (; ready <= last; ++ready)
+        for (int c = 0; c < 3; ++c) pv[3 * ready + c] = zv[3 * ready + c];
+    } else {
+      for (; ready <= last; ++ready)
+        for (int c = 0; c < 3; ++c)
+          pv[3 * ready + c] = zv[3 * ready + c] + beta * pv[3 * ready + c];
+    }
+  };
+  double s0 = 0, s1 = 0, s2 = 0;
+  for (int i = 0; i < n_; ++i) {
+    const int begin = rs[i], end = rs[i + 1];
+    update_to(col[end - 1]);
+    const double* xi = pv + 3 * i;
+    const RowVector xr(xi);
+    RowSum sum;
+    BlockProduct<false>(v + 9 * static_cast<size_t>(begin), xi, xr, sum, nullptr);
+    for (int k = begin + 1; k < end; ++k) {
+      const int j = col[k];
+      BlockProduct<true>(v + 9 * static_cast<size_t>(k), pv + 3 * j, xr, sum, yv + 3 * j);
+    }
+    double* yi = yv + 3 * i;
+    sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
+    s0 += xi[0] * yi[0];
+    s1 += xi[1] * yi[1];
+    s2 += xi[2] * yi[2];
+  }
+  return (s0 + s1) + s2;
 }
 
 void BlockSparseMatrix::PlanThreads(int num_threads) {
@@ -165,44 +316,24 @@ void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y,
     std::fill(yv + 3 * lo, yv + 3 * hi, 0.0);
     for (int p = prefix_start_[t]; p < prefix_start_[t + 1]; ++p) {
       const int i = prefix_row_[p];
-      const double x0 = xv[3 * i], x1 = xv[3 * i + 1], x2 = xv[3 * i + 2];
-      for (int k = prefix_k_[2 * p]; k < prefix_k_[2 * p + 1]; ++k) {
-        const double* b = v + 9 * static_cast<size_t>(k);
-        double* yj = yv + 3 * col_[k];
-        yj[0] += b[0] * x0 + b[3] * x1 + b[6] * x2;
-        yj[1] += b[1] * x0 + b[4] * x1 + b[7] * x2;
-        yj[2] += b[2] * x0 + b[5] * x1 + b[8] * x2;
-      }
+      const RowVector xr(xv + 3 * i);
+      for (int k = prefix_k_[2 * p]; k < prefix_k_[2 * p + 1]; ++k)
+        TransposedProduct(v + 9 * static_cast<size_t>(k), xr, yv + 3 * col_[k]);
     }
     for (int i = lo; i < hi; ++i) {
-      const double x0 = xv[3 * i], x1 = xv[3 * i + 1], x2 = xv[3 * i + 2];
-      const double* d = v + 9 * static_cast<size_t>(row_start_[i]);
-      double y0 = d[0] * x0 + d[1] * x1 + d[2] * x2;
-      double y1 = d[3] * x0 + d[4] * x1 + d[5] * x2;
-      double y2 = d[6] * x0 + d[7] * x1 + d[8] * x2;
+      const double* xi = xv + 3 * i;
+      const RowVector xr(xi);
+      RowSum sum;
+      BlockProduct<false>(v + 9 * static_cast<size_t>(row_start_[i]), xi, xr, sum, nullptr);
       const int split = split_k_[i], end = row_start_[i + 1];
       int k = row_start_[i] + 1;
       for (; k < split; ++k) {
-        const double* b = v + 9 * static_cast<size_t>(k);
-        const double* xj = xv + 3 * col_[k];
-        double* yj = yv + 3 * col_[k];
-        y0 += b[0] * xj[0] + b[1] * xj[1] + b[2] * xj[2];
-        y1 += b[3] * xj[0] + b[4] * xj[1] + b[5] * xj[2];
-        y2 += b[6] * xj[0] + b[7] * xj[1] + b[8] * xj[2];
-        yj[0] += b[0] * x0 + b[3] * x1 + b[6] * x2;
-        yj[1] += b[1] * x0 + b[4] * x1 + b[7] * x2;
-        yj[2] += b[2] * x0 + b[5] * x1 + b[8] * x2;
+        const int j = col_[k];
+        BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
       }
-      for (; k < end; ++k) {  // columns of later threads: their transposed terms are theirs
-        const double* b = v + 9 * static_cast<size_t>(k);
-        const double* xj = xv + 3 * col_[k];
-        y0 += b[0] * xj[0] + b[1] * xj[1] + b[2] * xj[2];
-        y1 += b[3] * xj[0] + b[4] * xj[1] + b[5] * xj[2];
-        y2 += b[6] * xj[0] + b[7] * xj[1] + b[8] * xj[2];
-      }
-      yv[3 * i] += y0;
-      yv[3 * i + 1] += y1;
-      yv[3 * i + 2] += y2;
+      for (; k < end; ++k)  // columns of later threads: their transposed terms are theirs
+        BlockProduct<false>(v + 9 * static_cast<size_t>(k), xv + 3 * col_[k], xr, sum, nullptr);
+      sum.AddTo(yv + 3 * i);
     }
   });
 }

@@ -6,12 +6,14 @@
 #include <vector>
 
 #include "pliant/core/error.h"
+#include "pliant/fem/thread_pool.h"
 
 namespace pliant::fem {
 
-CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditioner,
-                                  const Eigen::VectorXd& b, Eigen::VectorXd& x,
-                                  const CgOptions& options) {
+template <class Direction>
+CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
+                                const Operator& preconditioner, const Eigen::VectorXd& b,
+                                Eigen::VectorXd& x, const CgOptions& options) {
   const Eigen::Index n = b.size();
   PLIANT_ASSERT(x.size() == n);
   r_.resize(n);
@@ -34,38 +36,57 @@ CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditio
   double rr = r_.squaredNorm();
   const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
   double rho = 0;
-  double* xp = x.data();
-  double* rp = r_.data();
-  double* pp = p_.data();
-  const double* qp = q_.data();
+  double* __restrict xp = x.data();
+  double* __restrict rp = r_.data();
+  const double* __restrict pp = p_.data();
+  const double* __restrict qp = q_.data();
   for (int it = 0; it < options.max_iterations; ++it) {
     if (rr <= tol2) break;
-    const double* zp = rp;
+    const Eigen::VectorXd* z = &r_;
     double rho_new = rr;
     if (preconditioner) {
       preconditioner(r_, z_);
-      zp = z_.data();
+      z = &z_;
       rho_new = r_.dot(z_);
     }
     const double beta = it == 0 ? 0.0 : rho_new / rho;
-    for (Eigen::Index k = 0; k < n; ++k) pp[k] = zp[k] + beta * pp[k];
     rho = rho_new;
-    a(p_, q_);
-    const double den = p_.dot(q_);
+    // p = z + beta p, q = A p, den = p . q
+    const double den = direction(*z, beta);
     if (!(den > options.threshold)) break;
     const double alpha = rho / den;
-    double rr_new = 0;
-    for (Eigen::Index k = 0; k < n; ++k) {  // fused update: one pass over x, r, p, q
-      xp[k] += alpha * pp[k];
-      rp[k] -= alpha * qp[k];
-      rr_new += rp[k] * rp[k];
+    double r0 = 0, r1 = 0, r2 = 0;  // |r|^2 per component, as BlockDot
+    for (Eigen::Index k = 0; k < n; k += 3) {  // fused update: one pass over x, r, p, q
+      for (int c = 0; c < 3; ++c) {
+        xp[k + c] += alpha * pp[k + c];
+        rp[k + c] -= alpha * qp[k + c];
+      }
+      r0 += rp[k] * rp[k];
+      r1 += rp[k + 1] * rp[k + 1];
+      r2 += rp[k + 2] * rp[k + 2];
     }
-    rr = rr_new;
+    rr = (r0 + r1) + r2;
     result.iterations = it + 1;
   }
   result.relative_residual = std::sqrt(rr) / norm_b;
   result.converged = rr <= tol2;
   return result;
+}
+
+CgResult ConjugateGradient::Solve(const Operator& a, const Operator& preconditioner,
+                                  const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                  const CgOptions& options) {
+  PLIANT_ASSERT(b.size() % 3 == 0, "3N vectors");
+  auto direction = [&](const Eigen::VectorXd& z, double beta) {
+    if (beta == 0) {
+      p_ = z;
+    } else {
+      p_ = z + beta * p_;
+    }
+    a(p_, q_);
+    return BlockDot(p_, q_);
+  };
+  return Run(direction, a, preconditioner, b, x, options);
 }
 
 CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
@@ -85,7 +106,13 @@ CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const
       out = inv_diag_.cwiseProduct(in);
     };
   }
-  return Solve(op, pre, b, x, options);
+  if (pool != nullptr && pool->size() > 1) return Solve(op, pre, b, x, options);
+  // Serial: the direction update, the product and p . q in one pass over the matrix (the same
+  // sums as the separate steps above, so one and several threads agree exactly).
+  auto direction = [&](const Eigen::VectorXd& z, double beta) {
+    return a.UpdateMultiplyDot(z, beta, p_, q_);
+  };
+  return Run(direction, op, pre, b, x, options);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -19,6 +19,10 @@ namespace pliant::fem {
 
 class ThreadPool;
 
+/// a . b for 3N vectors, summed per component (3 partial sums in node order, then
+/// (s0 + s1) + s2): the order that UpdateMultiplyDot uses too.
+double BlockDot(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
+
 class BlockSparseMatrix {
  public:
   BlockSparseMatrix() = default;
@@ -50,6 +54,11 @@ class BlockSparseMatrix {
   Eigen::VectorXd Diagonal() const;
   /// y = A x. Sizes 3N; y must not alias x.
   void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
+  /// The conjugate-gradient direction step in one pass over the matrix: p = z + beta p (p = z
+  /// when beta = 0), y = A p, and returns p . y summed per component (BlockDot's order).
+  /// Serial; the result equals that of the separate update, Multiply and BlockDot exactly.
+  double UpdateMultiplyDot(const Eigen::VectorXd& z, double beta, Eigen::VectorXd& p,
+                           Eigen::VectorXd& y) const;
   /// Prepares Multiply(x, y, pool) for a pool of num_threads: block rows split in contiguous
   /// ranges of equal block counts, each thread writing only its rows of y.
   void PlanThreads(int num_threads);

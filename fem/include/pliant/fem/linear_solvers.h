@@ -46,6 +46,9 @@ class ConjugateGradient {
                  Eigen::VectorXd& x, const CgOptions& options, ThreadPool* pool = nullptr);
 
  private:
+  template <class Direction>
+  CgResult Run(Direction&& direction, const Operator& a, const Operator& preconditioner,
+               const Eigen::VectorXd& b, Eigen::VectorXd& x, const CgOptions& options);
   Eigen::VectorXd r_, z_, p_, q_, inv_diag_;
 };
 
