@@ -119,13 +119,8 @@ void TargetTrajectory::Reset() { position.set(Interpolate(waypoints_, 0.0)); }
 
 void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
   // The target of this step is where the object should be at its end. Written in place (no
-  // reallocation), so that a reader in another thread never sees freed memory.
-  const std::vector<Vec3> p = Interpolate(waypoints_, context.time + context.dt);
-  if (position.value().size() == p.size()) {
-    std::copy(p.begin(), p.end(), position.edit().begin());
-  } else {
-    position.set(p);
-  }
+  // reallocation once sized, and no allocation in the QP loop's steady state).
+  Interpolate(waypoints_, context.time + context.dt, &position.edit());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -322,7 +317,7 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
   fem.compliance().FetchIfNewer(&snapshot_, &seen_);
   const ComplianceBlocks& blocks = snapshot_.blocks;
   if (!blocks.valid) {
-    status.set("waiting");
+    SetStatus("waiting");
     return;
   }
   if (!prepared_) Prepare();
@@ -344,11 +339,14 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
     input_.lambda_prev = blocks.lambda;
     input_.stroke_prev = blocks.actuator_now - input_.actuator_rest;
   }
-  const QpProblem problem = BuildInverseQp(input_);
+  // Everything below writes into members sized by the first solve: a steady-state tick does
+  // no heap allocation (tested in qp_tick_test.cc).
+  BuildInverseQp(input_, &problem_, &qp_workspace_);
   QpOptions options;
   options.max_iterations = maxIterations.value();
-  const QpResult result = qp_.Solve(problem, options);
-  status.set(std::string(QpStatusName(result.status)));
+  qp_.Solve(problem_, options, &result_);
+  const QpResult& result = result_;
+  SetStatus(QpStatusName(result.status));
   qpIterations.set(result.iterations);
   qpSeconds.set(result.seconds);
   solves.set(solves.value() + 1);
@@ -356,7 +354,8 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
       !result.x.allFinite()) {
     return;  // keep the previous forces; the status says why
   }
-  const InversePrediction pred = Predict(input_, result.x);
+  Predict(input_, result.x, &prediction_);
+  const InversePrediction& pred = prediction_;
   lambda_prev_ = result.x;
   stroke_prev_ = pred.strokes;
   have_previous_ = true;
@@ -389,7 +388,16 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
     for (const Vec3& v : e->error.value()) worst = std::max(worst, v.norm());
     e->errorNorm.set(worst);
   }
-  fem.command().Publish(InverseCommand{result.x, pred.effectors, blocks.fem_step});
+  command_out_.lambda = result.x;
+  command_out_.prediction = pred.effectors;
+  command_out_.fem_step = blocks.fem_step;
+  fem.command().Publish(command_out_);  // copy-assigned into the mailbox: no allocation
+}
+
+void QPInverseSolver::SetStatus(std::string_view name) {
+  // Assigned in place (no temporary string: "infeasible_relaxed" is too long for the small-
+  // string buffer), and only when it changes.
+  if (status.value() != name) status.edit().assign(name);
 }
 
 PLIANT_REGISTER_COMPONENT(ForcePointActuator, "Inverse",

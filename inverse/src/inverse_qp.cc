@@ -8,17 +8,33 @@
 namespace pliant::inverse {
 
 QpProblem BuildInverseQp(const InverseQpInput& in) {
+  QpProblem p;
+  InverseQpWorkspace workspace;
+  BuildInverseQp(in, &p, &workspace);
+  return p;
+}
+
+void BuildInverseQp(const InverseQpInput& in, QpProblem* out, InverseQpWorkspace* ws) {
   const ComplianceBlocks& b = *in.blocks;
   const Eigen::Index na = b.w_aa.rows();
   const Eigen::Index ne = b.w_ea.rows();
   PLIANT_ASSERT(in.targets.size() == ne && in.weights.size() == ne);
   PLIANT_ASSERT(static_cast<Eigen::Index>(in.limits.size()) == na && in.actuator_rest.size() == na);
-  const Eigen::VectorXd e_free = b.effector_free - in.targets;
-  QpProblem p;
-  const Eigen::MatrixXd qw = in.weights.asDiagonal() * b.w_ea;
-  p.hessian = b.w_ea.transpose() * qw + in.epsilon * b.w_aa;
-  p.hessian = 0.5 * (p.hessian + p.hessian.transpose()).eval();  // exact symmetry
-  p.gradient = qw.transpose() * e_free;
+  QpProblem& p = *out;
+  // Every product goes into storage of the right size (noalias), in the order of evaluation
+  // Eigen used for the former by-value expressions, so the numbers are bitwise the same.
+  ws->effector_error = b.effector_free - in.targets;
+  ws->weighted_w_ea.noalias() = in.weights.asDiagonal() * b.w_ea;
+  p.hessian.noalias() = in.epsilon * b.w_aa;
+  p.hessian.noalias() += b.w_ea.transpose() * ws->weighted_w_ea;
+  for (Eigen::Index j = 0; j < na; ++j) {  // exact symmetry: 0.5 (H + H^T)
+    for (Eigen::Index i = j + 1; i < na; ++i) {
+      const double v = 0.5 * (p.hessian(i, j) + p.hessian(j, i));
+      p.hessian(i, j) = v;
+      p.hessian(j, i) = v;
+    }
+  }
+  p.gradient.noalias() = ws->weighted_w_ea.transpose() * ws->effector_error;
   p.lower.resize(na);
   p.upper.resize(na);
   p.rows = b.w_aa;
@@ -54,17 +70,25 @@ QpProblem BuildInverseQp(const InverseQpInput& in) {
     p.row_lower[i] = dlo - offset;
     p.row_upper[i] = dhi - offset;
   }
-  return p;
 }
 
+
 InversePrediction Predict(const InverseQpInput& in, const Eigen::VectorXd& lambda) {
-  const ComplianceBlocks& b = *in.blocks;
   InversePrediction out;
-  out.effectors = b.w_ea * lambda + b.effector_free;
-  out.strokes = b.w_aa * lambda + b.actuator_free - in.actuator_rest;
-  out.residual = std::sqrt(
-      (in.weights.array() * (out.effectors - in.targets).array().square()).sum());
+  Predict(in, lambda, &out);
   return out;
+}
+
+void Predict(const InverseQpInput& in, const Eigen::VectorXd& lambda, InversePrediction* out) {
+  const ComplianceBlocks& b = *in.blocks;
+  // As the expressions W_ea lambda + e_free and (W_aa lambda + a_free) - a_rest, in place.
+  out->effectors = b.effector_free;
+  out->effectors.noalias() += b.w_ea * lambda;
+  out->strokes.noalias() = b.w_aa * lambda;
+  out->strokes += b.actuator_free;
+  out->strokes -= in.actuator_rest;
+  out->residual = std::sqrt(
+      (in.weights.array() * (out->effectors - in.targets).array().square()).sum());
 }
 
 }  // namespace pliant::inverse

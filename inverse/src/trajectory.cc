@@ -8,15 +8,30 @@
 namespace pliant::inverse {
 
 std::vector<Eigen::Vector3d> Interpolate(const Waypoints& w, double t) {
-  if (w.times.empty()) return {};
-  if (t <= w.times.front()) return w.points.front();
-  if (t >= w.times.back()) return w.points.back();
+  std::vector<Eigen::Vector3d> p;
+  Interpolate(w, t, &p);
+  return p;
+}
+
+void Interpolate(const Waypoints& w, double t, std::vector<Eigen::Vector3d>* out) {
+  if (w.times.empty()) {
+    out->clear();
+    return;
+  }
+  if (t <= w.times.front()) {
+    *out = w.points.front();
+    return;
+  }
+  if (t >= w.times.back()) {
+    *out = w.points.back();
+    return;
+  }
   const auto it = std::upper_bound(w.times.begin(), w.times.end(), t);
   const size_t j = static_cast<size_t>(it - w.times.begin());  // times[j-1] <= t < times[j]
   const double s = (t - w.times[j - 1]) / (w.times[j] - w.times[j - 1]);
-  std::vector<Eigen::Vector3d> p(w.points[j].size());
+  std::vector<Eigen::Vector3d>& p = *out;
+  p.resize(w.points[j].size());
   for (size_t k = 0; k < p.size(); ++k) p[k] = (1 - s) * w.points[j - 1][k] + s * w.points[j][k];
-  return p;
 }
 
 void CheckWaypoints(const Waypoints& w, const core::SourceLocation& where, const std::string& who) {

@@ -11,8 +11,15 @@ namespace pliant::core {
 template <typename T>
 class LatestValue {
  public:
-  /// Publishes a new value (copy or move).
-  void Publish(T value) {
+  /// Publishes a copy of `value`, copy-assigned into the slot: a producer whose values keep
+  /// their sizes (Eigen vectors, std::vector) publishes without heap allocation.
+  void Publish(const T& value) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    value_ = value;
+    ++version_;
+  }
+  /// Publishes `value` by move (the slot's old storage is freed).
+  void Publish(T&& value) {
     std::lock_guard<std::mutex> lock(mutex_);
     value_ = std::move(value);
     ++version_;

@@ -33,12 +33,14 @@
 // LatestValue mailboxes. Every output of the actuators, effectors and QPInverseSolver is
 // written by the QP loop (put them, the trajectory and their monitor in the QP's sub-loop: the
 // threaded loop refuses field links across threads); InverseFemSolver writes only its own
-// fields and the MechanicalObject.
+// fields and the MechanicalObject. Components outside the sub-loops (a Snapshot at the root)
+// may read them: the loop holds the QP thread meanwhile (MultiRateAnimationLoop::PauseFastLoop).
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pliant/core/component.h"
@@ -266,11 +268,18 @@ class QPInverseSolver final : public core::Component, public core::Solver {
 
  private:
   void Prepare();
+  void SetStatus(std::string_view name);
   bool prepared_ = false;
   FemSnapshot snapshot_;
   std::uint64_t seen_ = 0;
   QpSolver qp_;
   InverseQpInput input_;
+  // Kept between ticks so that a steady-state tick allocates nothing.
+  QpProblem problem_;
+  InverseQpWorkspace qp_workspace_;
+  QpResult result_;
+  InversePrediction prediction_;
+  InverseCommand command_out_;
   Eigen::VectorXd lambda_prev_, stroke_prev_;
   bool have_previous_ = false;
 };

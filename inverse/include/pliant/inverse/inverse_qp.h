@@ -49,6 +49,16 @@ struct InverseQpInput {
 /// are collapsed onto the nearest admissible force, so the problem stays well-formed.
 QpProblem BuildInverseQp(const InverseQpInput& input);
 
+/// Scratch of the in-place BuildInverseQp, kept by the caller between calls.
+struct InverseQpWorkspace {
+  Eigen::MatrixXd weighted_w_ea;  ///< ne x na, Q W_ea
+  Eigen::VectorXd effector_error; ///< ne, delta_e^free - p_des (m)
+};
+/// The same problem (bitwise), written into `problem` reusing its storage and `workspace`: no
+/// heap allocation once na and ne have been seen (the QP loop's steady state).
+void BuildInverseQp(const InverseQpInput& input, QpProblem* problem,
+                    InverseQpWorkspace* workspace);
+
 /// The linear model's prediction for lambda.
 struct InversePrediction {
   Eigen::VectorXd effectors;  ///< ne, W_ea lambda + delta_e^free (m)
@@ -56,5 +66,7 @@ struct InversePrediction {
   double residual = 0;        ///< sqrt(sum q_i (effectors - targets)_i^2) (m)
 };
 InversePrediction Predict(const InverseQpInput& input, const Eigen::VectorXd& lambda);
+/// The same (bitwise) into `out`, reusing its storage: no allocation once sized.
+void Predict(const InverseQpInput& input, const Eigen::VectorXd& lambda, InversePrediction* out);
 
 }  // namespace pliant::inverse

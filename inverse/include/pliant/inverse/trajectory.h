@@ -19,6 +19,8 @@ struct Waypoints {
 
 /// P(t): linear between the bracketing waypoints, clamped outside [t_0, t_last].
 std::vector<Eigen::Vector3d> Interpolate(const Waypoints& w, double t);
+/// The same into `out`, resized to K (no allocation when it already holds K points).
+void Interpolate(const Waypoints& w, double t, std::vector<Eigen::Vector3d>* out);
 
 /// Reads a CSV file with one waypoint per line: `t, x0, y0, z0, x1, y1, z1, ...` (s, m). Lines
 /// starting with '#' and a first line that is not numeric (a header) are skipped. Throws
