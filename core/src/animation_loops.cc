@@ -167,7 +167,13 @@ void MultiRateAnimationLoop::Init() {
 void MultiRateAnimationLoop::Step(Scene& scene, std::int64_t step) {
   if (step == 0) main_start_ = std::chrono::steady_clock::now();
   const StepContext rest_context{static_cast<double>(step) * base_dt_, base_dt_, step, node()};
-  rest_.Tick(scene.timers(), rest_context, static_cast<double>(step + 1) * base_dt_);
+  {
+    // Threaded: the components outside the sub-loops (pictures, monitors) may read the fast
+    // sub-loop's fields; hold it between two ticks meanwhile.
+    std::unique_lock<std::mutex> pause;
+    if (thread_.joinable()) pause = PauseFastLoop();
+    rest_.Tick(scene.timers(), rest_context, static_cast<double>(step + 1) * base_dt_);
+  }
   for (std::size_t i = 0; i < subs_.size(); ++i) {
     Sub& s = subs_[i];
     if (threaded.value() && i == fastest_) continue;
@@ -192,8 +198,15 @@ void MultiRateAnimationLoop::StartThread(Timers& timers) {
   thread_ = std::thread([this, fast, dt, realtime, &timers]() {
     for (std::int64_t k = 0; !stop_.load(std::memory_order_relaxed); ++k) {
       const StepContext context{static_cast<double>(k) * dt, dt, k, fast->node};
-      fast->list.Tick(timers, context, static_cast<double>(k + 1) * dt);
+      {
+        std::lock_guard<std::mutex> lock(fast_tick_mutex_);
+        fast->list.Tick(timers, context, static_cast<double>(k + 1) * dt);
+      }
       thread_ticks_.store(k + 1, std::memory_order_relaxed);
+      // std::mutex is not fair: a free-running loop would take it again at once.
+      while (pause_requested_.load(std::memory_order_acquire) &&
+             !stop_.load(std::memory_order_relaxed))
+        std::this_thread::yield();
       if (realtime) {
         std::this_thread::sleep_until(thread_start_ +
                                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -201,6 +214,13 @@ void MultiRateAnimationLoop::StartThread(Timers& timers) {
       }
     }
   });
+}
+
+std::unique_lock<std::mutex> MultiRateAnimationLoop::PauseFastLoop() {
+  pause_requested_.store(true, std::memory_order_release);
+  std::unique_lock<std::mutex> lock(fast_tick_mutex_);
+  pause_requested_.store(false, std::memory_order_release);
+  return lock;
 }
 
 void MultiRateAnimationLoop::Stop() {

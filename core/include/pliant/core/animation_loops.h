@@ -13,12 +13,16 @@
 // Time is integer bookkeeping: a sub-loop's k-th tick starts at exactly (k * every) * dt, so it
 // cannot drift whatever the number of steps (SOFA's MultiStepAnimationLoop accumulates).
 // With threaded="true" the fastest sub-loop runs in its own thread (paced in real time, or
-// free-running), for real-time control; default is deterministic single-threaded.
+// free-running), for real-time control; default is deterministic single-threaded. Then the
+// components outside every sub-loop (a Snapshot or a FieldMonitor at the root) tick while the
+// fast sub-loop is held between two of its ticks, so they may read its fields; the other
+// sub-loops run concurrently with it (field links across are refused at init).
 #pragma once
 
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -90,6 +94,10 @@ class MultiRateAnimationLoop final : public Component, public AnimationLoop {
   double TimeAfter(std::int64_t steps) const override;
   void Stop() override;
 
+  /// Holds the threaded fast sub-loop between two of its ticks while the returned lock lives,
+  /// so that the caller (the main thread) may read its fields; keep it short: the fast loop
+  /// waits. Single-threaded, the lock is uncontended.
+  std::unique_lock<std::mutex> PauseFastLoop();
   double base_dt() const { return base_dt_; }
   /// Base ticks per tick of sub-loop i.
   std::int64_t every(std::size_t i) const { return subs_[i].every; }
@@ -111,6 +119,8 @@ class MultiRateAnimationLoop final : public Component, public AnimationLoop {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> thread_ticks_{0};
+  std::mutex fast_tick_mutex_;                // held by the thread during each of its ticks
+  std::atomic<bool> pause_requested_{false};  // the main thread waits for fast_tick_mutex_
   std::chrono::steady_clock::time_point thread_start_, main_start_;
   double thread_seconds_ = 0.0;
 };
