@@ -125,6 +125,80 @@ inline void CorotationalBlocks(const TetElement& el, const Mat3& r, double scale
 #endif
 }
 
+// The exact corotated tangent of one element (polar, svd):
+//   K_ab = V (2 mu (g_a . g_b) I + lambda h_a h_b^T + c G_a M^-1 G_b^T),  h = R g,
+// G_a = R [g_a]x, M = tr(S) I - S, c = lambda tr(S - I) - 2 mu: the dR term of the header's
+// dP, written per block (dR g_a = -R [g_a]x w, w = -M^-1 G_b^T dx_b). Since R [g]x = [R g]x R,
+// G_a M^-1 G_b^T = [h_a]x N [h_b]x^T with N = R M^-1 R^T, formed once per element.
+template <class Sink>
+inline void ExactBlocks(const TetElement& el, const Mat3& r, const Mat3& s, double scale,
+                        const std::array<unsigned char, 4>& order, Sink& sink) {
+  const double v = el.volume * scale;
+  double g[4][3], h[4][4];
+#pragma GCC unroll 3
+  for (int c = 0; c < 3; ++c) {
+    g[1][c] = el.dm_inv(0, c);
+    g[2][c] = el.dm_inv(1, c);
+    g[3][c] = el.dm_inv(2, c);
+    g[0][c] = -(g[1][c] + g[2][c] + g[3][c]);
+  }
+#pragma GCC unroll 4
+  for (int a = 0; a < 4; ++a) {
+#pragma GCC unroll 3
+    for (int c = 0; c < 3; ++c) h[a][c] = r(c, 0) * g[a][0] + r(c, 1) * g[a][1] + r(c, 2) * g[a][2];
+    h[a][3] = 0;
+  }
+  const double tr_s = s.trace();
+  Mat3 m = -s;
+  m.diagonal().array() += tr_s;
+  const double det_m = m.determinant();
+  // (tr S I - S) is singular only when two singular values sum to zero (flattened
+  // element); there the rotation derivative is undefined and is left out.
+  const double tr_abs = std::abs(tr_s) + 1e-300;
+  const bool has_dr = std::abs(det_m) > 1e-12 * (tr_abs * tr_abs * tr_abs);
+  const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
+  Mat3 n = Mat3::Zero();
+  if (has_dr) {
+    const Mat3 w = (v * coef) * m.inverse();
+    Mat3 rw;
+    rw.noalias() = r * w;
+    n.noalias() = rw * r.transpose();
+  }
+  // T_a = [h_a]x N.
+  double t[4][3][3];
+#pragma GCC unroll 4
+  for (int a = 0; a < 4; ++a) {
+    const double* ha = h[a];
+#pragma GCC unroll 3
+    for (int c = 0; c < 3; ++c) {
+      t[a][0][c] = ha[1] * n(2, c) - ha[2] * n(1, c);
+      t[a][1][c] = ha[2] * n(0, c) - ha[0] * n(2, c);
+      t[a][2][c] = ha[0] * n(1, c) - ha[1] * n(0, c);
+    }
+  }
+  const double lv = el.lambda * v, mv2 = 2 * el.mu * v;
+#pragma GCC unroll 10
+  for (int k = 0; k < 10; ++k) {
+    const int a = order[kPairI[k]], b = order[kPairJ[k]];
+    const double* hb = h[b];
+    const double la[3] = {lv * h[a][0], lv * h[a][1], lv * h[a][2]};
+    double out[9];
+    // -T_a [h_b]x + lambda V h_a h_b^T
+#pragma GCC unroll 3
+    for (int q = 0; q < 3; ++q) {
+      const double* tr = t[a][q];
+      out[3 * q + 0] = (tr[2] * hb[1] - tr[1] * hb[2]) + la[q] * hb[0];
+      out[3 * q + 1] = (tr[0] * hb[2] - tr[2] * hb[0]) + la[q] * hb[1];
+      out[3 * q + 2] = (tr[1] * hb[0] - tr[0] * hb[1]) + la[q] * hb[2];
+    }
+    const double d = mv2 * (g[a][0] * g[b][0] + g[a][1] * g[b][1] + g[a][2] * g[b][2]);
+    out[0] += d;
+    out[4] += d;
+    out[8] += d;
+    sink.Block(k, out);
+  }
+}
+
 // Writes an element's forces and blocks straight into f and the matrix.
 struct DirectSink {
   const int* nodes;
@@ -188,20 +262,57 @@ Mat3 PolarRotation(const Mat3& f) {
 Mat3 PolarRotationWarm(const Mat3& f, const Mat3& guess) {
   // Newton on the rotation: with Y = Q^T F, the polar Q makes Y symmetric; linearising
   // Q <- Q exp([w]x) gives (tr(Ys) I - Ys) w = 2 axial(skew Y). Quadratic convergence from a
-  // nearby guess (the previous step's rotation): one or two iterations per step.
+  // nearby guess (the previous step's rotation): two or three iterations per step. Once the
+  // correction is below 1e-10 rad it is applied and the iteration stops (the next one would be
+  // ~1e-20, below round-off).
   Mat3 q = guess;
   for (int it = 0; it < 8; ++it) {
-    const Mat3 y = q.transpose() * f;
-    const Vec3 rhs(y(2, 1) - y(1, 2), y(0, 2) - y(2, 0), y(1, 0) - y(0, 1));
-    Mat3 m = -0.5 * (y + y.transpose());
-    m.diagonal().array() += y.trace();
+    Mat3 y;
+    y.noalias() = q.transpose() * f;
+    const double r0 = y(2, 1) - y(1, 2), r1 = y(0, 2) - y(2, 0), r2 = y(1, 0) - y(0, 1);
+    const double t = y(0, 0) + y(1, 1) + y(2, 2);
+    // M = tr(Ys) I - Ys (symmetric) and its cofactors.
+    const double m00 = t - y(0, 0), m11 = t - y(1, 1), m22 = t - y(2, 2);
+    const double m01 = -0.5 * (y(0, 1) + y(1, 0)), m02 = -0.5 * (y(0, 2) + y(2, 0)),
+                 m12 = -0.5 * (y(1, 2) + y(2, 1));
+    const double c00 = m11 * m22 - m12 * m12, c01 = m02 * m12 - m01 * m22,
+                 c02 = m01 * m12 - m02 * m11, c11 = m00 * m22 - m02 * m02,
+                 c12 = m01 * m02 - m00 * m12, c22 = m00 * m11 - m01 * m01;
+    const double det = m00 * c00 + m01 * c01 + m02 * c02;
     // Away from the solution M may be indefinite: use the robust iteration instead.
-    if (!(m.determinant() > 0) || !(m(0, 0) > 0)) break;
-    const Vec3 w = m.inverse() * rhs;
-    const double angle = w.norm();
+    if (!(det > 0) || !(m00 > 0)) break;
+    const double inv = 1 / det;
+    const double w0 = (c00 * r0 + c01 * r1 + c02 * r2) * inv;
+    const double w1 = (c01 * r0 + c11 * r1 + c12 * r2) * inv;
+    const double w2 = (c02 * r0 + c12 * r1 + c22 * r2) * inv;
+    const double angle2 = w0 * w0 + w1 * w1 + w2 * w2;
+    const double angle = std::sqrt(angle2);
     if (angle > 0.5) break;
-    if (angle > 0) q = q * Eigen::AngleAxisd(angle, w / angle).toRotationMatrix();
-    if (angle < 1e-13) return q;
+    if (angle > 0) {
+      // exp([w]x) = I + a [w]x + b [w]x^2 (Rodrigues), a = sin/angle, b = (1 - cos)/angle^2;
+      // Taylor series below 1e-3 rad (their remainders are < 1e-19).
+      double a, b;
+      if (angle < 1e-3) {
+        a = 1 - angle2 * (1.0 / 6 - angle2 / 120);
+        b = 0.5 - angle2 * (1.0 / 24 - angle2 / 720);
+      } else {
+        a = std::sin(angle) / angle;
+        b = (1 - std::cos(angle)) / angle2;
+      }
+      Mat3 e;
+      e(0, 0) = 1 - b * (w1 * w1 + w2 * w2);
+      e(1, 1) = 1 - b * (w0 * w0 + w2 * w2);
+      e(2, 2) = 1 - b * (w0 * w0 + w1 * w1);
+      e(0, 1) = b * w0 * w1 - a * w2;
+      e(1, 0) = b * w0 * w1 + a * w2;
+      e(0, 2) = b * w0 * w2 + a * w1;
+      e(2, 0) = b * w0 * w2 - a * w1;
+      e(1, 2) = b * w1 * w2 - a * w0;
+      e(2, 1) = b * w1 * w2 + a * w0;
+      const Mat3 q_old = q;
+      q.noalias() = q_old * e;
+    }
+    if (angle < 1e-10) return q;
   }
   return PolarRotation(f);
 }
@@ -688,40 +799,7 @@ void TetrahedronFem::AddStiffness(const TetFemData& data, TangentKind kind, doub
       CorotationalBlocks(el, r, scale, scatter.order, sink);
       continue;
     }
-    // K_ab = V (2 mu (g_a . g_b) I + lambda h_a h_b^T + c G_a M^-1 G_b^T), with h = R g,
-    // G_a = R [g_a]x, M = tr(S) I - S, c = lambda tr(S - I) - 2 mu: the dR term of the
-    // header's dP, written per block (dR g_a = -R [g_a]x w, w = -M^-1 G_b^T dx_b).
-    const Grad g = Gradients(el);
-    const double v = el.volume * scale;
-    const Mat3& s = data.stretch[e];
-    const double tr_s = s.trace();
-    Mat3 m = -s;
-    m.diagonal().array() += tr_s;
-    const double det_m = m.determinant();
-    // (tr S I - S) is singular only when two singular values sum to zero (flattened
-    // element); there the rotation derivative is undefined and is left out.
-    const bool has_dr = std::abs(det_m) > 1e-12 * std::pow(std::abs(tr_s) + 1e-300, 3);
-    const double coef = el.lambda * (tr_s - 3) - 2 * el.mu;
-    const Mat3 m_inv = has_dr ? Mat3(coef * m.inverse()) : Mat3::Zero();
-    Grad hh;
-    hh.noalias() = r * g;
-    Mat3 ga[4], qa[4];
-    for (int a = 0; a < 4; ++a) {
-      Mat3 gx;
-      gx << 0, -g(2, a), g(1, a), g(2, a), 0, -g(0, a), -g(1, a), g(0, a), 0;
-      ga[a].noalias() = r * gx;
-      qa[a].noalias() = ga[a] * m_inv;
-    }
-    for (int k = 0; k < 10; ++k) {
-      const int a = scatter.order[kPairI[k]], b = scatter.order[kPairJ[k]];
-      Mat3 kab;
-      kab.noalias() = qa[a] * ga[b].transpose();
-      kab.noalias() += el.lambda * hh.col(a) * hh.col(b).transpose();
-      kab.diagonal().array() += 2 * el.mu * g.col(a).dot(g.col(b));
-      double out[9];
-      ToRowMajor(v * kab, out);
-      sink.Block(k, out);
-    }
+    ExactBlocks(el, r, data.stretch[e], scale, scatter.order, sink);
   }
 }
 
