@@ -83,6 +83,12 @@ void BM_CylinderNewton(benchmark::State& bench, LinearSolverKind kind) {
     const double cpu = bench::ProcessCpuSeconds() - cpu0;
     bench.PauseTiming();
     const Vec3 tip = state.x.segment<3>(3 * scene.tracked_node);
+    // One-time: the symbolic analysis; and every numeric factorisation (here the first one,
+    // with its first touch of the factor's memory); the rest is the steady per-iteration cost.
+    const double analysis = solver.analysis_seconds(), factor = solver.factorization_seconds();
+    bench.counters["analysis_ms"] = 1e3 * analysis;
+    bench.counters["factorization_ms"] = 1e3 * factor;
+    bench.counters["ms_per_newton_iter_steady"] = 1e3 * (seconds - analysis - factor) / iterations;
     bench.counters["ms_per_newton_iter"] = 1e3 * seconds / iterations;
     bench.counters["ms_per_newton_iter_cpu"] = 1e3 * cpu / iterations;
     bench.counters["newton_iters"] = iterations;

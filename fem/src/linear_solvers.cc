@@ -2,6 +2,7 @@
 
 #include <cholmod.h>
 
+#include <chrono>
 #include <cmath>
 #include <vector>
 
@@ -157,7 +158,14 @@ double CholmodSolver::factor_nonzeros() const {
   return impl_->common.lnz;
 }
 
+namespace {
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+}  // namespace
+
 void CholmodSolver::Analyze(const BlockSparseMatrix& a) {
+  const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   if (m.factor) cholmod_free_factor(&m.factor, &m.common);
   if (m.matrix) cholmod_free_sparse(&m.matrix, &m.common);
@@ -198,14 +206,17 @@ void CholmodSolver::Analyze(const BlockSparseMatrix& a) {
   m.factor = cholmod_analyze(m.matrix, &m.common);
   PLIANT_ASSERT(m.factor != nullptr, "cholmod_analyze failed, status ", m.common.status);
   ++num_analyses_;
+  analysis_seconds_ += SecondsSince(start);
 }
 
 bool CholmodSolver::Factorize(const BlockSparseMatrix& a) {
   Impl& m = *impl_;
   if (!m.factor) Analyze(a);
+  const auto start = std::chrono::steady_clock::now();
   m.CopyValues(a);
   const int ok = cholmod_factorize(m.matrix, m.factor, &m.common);
   ++num_factorizations_;
+  factorization_seconds_ += SecondsSince(start);
   m.factor_valid = ok && m.common.status == CHOLMOD_OK;
   return m.factor_valid;
 }

@@ -65,6 +65,14 @@ int StaticNewtonSolver::num_analyses() const {
   return cholmod_.num_analyses() + factor_pcg_->cholmod().num_analyses();
 }
 
+double StaticNewtonSolver::analysis_seconds() const {
+  return cholmod_.analysis_seconds() + factor_pcg_->cholmod().analysis_seconds();
+}
+
+double StaticNewtonSolver::factorization_seconds() const {
+  return cholmod_.factorization_seconds() + factor_pcg_->cholmod().factorization_seconds();
+}
+
 int StaticNewtonSolver::num_factorizations() const {
   return cholmod_.num_factorizations() + factor_pcg_->num_refactorizations();
 }
@@ -144,6 +152,10 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
       bool accept = !options_.line_search || !(slope > 0);
       if (!accept && use_energy) {
         accept = body_->potential_energy() <= energy0 - 1e-4 * alpha * slope;
+        // A predicted decrease below the round-off of the energy sum (near convergence) makes
+        // the Armijo test noise, which cut good steps down to the full-step fallback (10
+        // force passes): there the step is judged by |f| instead.
+        if (!accept && alpha * slope <= 1e-11 * std::abs(energy0)) accept = norm_trial < norm_f;
       } else if (!accept) {
         accept = norm_trial <= (1 - 1e-4 * alpha) * norm_f;
       }

@@ -76,12 +76,16 @@ class CholmodSolver {
   int num_analyses() const { return num_analyses_; }
   int num_factorizations() const { return num_factorizations_; }
   double factor_nonzeros() const;  ///< nnz(L)
+  /// Wall-clock time spent so far in Analyze and in Factorize (s), for the benchmarks' split.
+  double analysis_seconds() const { return analysis_seconds_; }
+  double factorization_seconds() const { return factorization_seconds_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int num_analyses_ = 0;
   int num_factorizations_ = 0;
+  double analysis_seconds_ = 0, factorization_seconds_ = 0;
 };
 
 struct FactorPcgOptions {

@@ -66,6 +66,8 @@ class StaticNewtonSolver {
 
   int num_analyses() const;        ///< CHOLMOD symbolic analyses so far
   int num_factorizations() const;  ///< CHOLMOD numeric factorisations so far
+  double analysis_seconds() const;       ///< wall time in CHOLMOD analyses so far (s)
+  double factorization_seconds() const;  ///< wall time in CHOLMOD factorisations so far (s)
 
  private:
   bool SolveLinear(double eta, NewtonReport& report);
