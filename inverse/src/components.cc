@@ -125,6 +125,17 @@ void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
 
 // ---------------------------------------------------------------------------------------------
 
+void InverseFemSolver::Init() {
+  fem::SoftBodySolverComponent::Init();
+  if (dynamics.value() != InverseDynamics::implicitEuler) {
+    for (const core::Field<double>* f : {&rayleighStiffness, &rayleighMass}) {
+      PLIANT_CHECK_INPUT(!f->is_set(), f->location(), Describe(), ": ", f->name(),
+                         " applies to dynamics = implicitEuler only (dynamics is ",
+                         core::FieldTraits<InverseDynamics>::Format(dynamics.value()), ")");
+    }
+  }
+}
+
 void InverseFemSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
   if (blasThreads.value() > 0) SetBlasThreads(blasThreads.value());
@@ -199,8 +210,13 @@ void InverseFemSolver::BwdInit() {
   o.displacement_tolerance = displacementTolerance.value();
   o.tangent = fem::ToTangentKind(tangent.value());
   o.linear_solver = fem::ToLinearSolverKind(linearSolver.value());
-  newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
-  linearization_ = std::make_unique<QuasiStaticLinearization>(*body_, o.tangent);
+  newton_.reset();
+  linearization_.reset();
+  euler_.reset();
+  if (dynamics.value() == InverseDynamics::quasiStatic) {
+    newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
+    linearization_ = std::make_unique<QuasiStaticLinearization>(*body_, o.tangent);
+  }
   Reset();
 }
 
@@ -212,10 +228,14 @@ void InverseFemSolver::Reset() {
   compliance_.Publish(FemSnapshot{});
   updates.set(0);
   linearizationError.set(0.0);
+  euler_linearized_ = false;
 }
 
 void InverseFemSolver::Solve(const core::StepContext& context) {
-  (void)context;
+  if (dynamics.value() == InverseDynamics::implicitEuler) {
+    SolveImplicitEuler(context);
+    return;
+  }
   command_.FetchIfNewer(&applied_, &command_seen_);
   // Forward: the equilibrium under the base loads and the newest actuator forces.
   std::vector<fem::PointForce> loads = base_loads_;
@@ -235,6 +255,57 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
                std::string(fem::NewtonStatusName(r.status)));
     return;
   }
+  MeasureEffectors();
+  // Linearise at the new equilibrium and publish.
+  const bool ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
+                                         &snapshot_.blocks);
+  factorSeconds.set(linearization_->timings().factor_seconds);
+  complianceSeconds.set(linearization_->timings().compliance_seconds);
+  Publish(ok);
+}
+
+void InverseFemSolver::SolveImplicitEuler(const core::StepContext& context) {
+  using Clock = std::chrono::steady_clock;
+  command_.FetchIfNewer(&applied_, &command_seen_);
+  if (!euler_ || context.dt != euler_dt_) {  // h is this solver's loop dt
+    fem::ImplicitEulerOptions o;
+    o.dt = context.dt;
+    o.rayleigh_stiffness = rayleighStiffness.value();
+    o.rayleigh_mass = rayleighMass.value();
+    euler_ = std::make_unique<ImplicitEulerLinearization>(*body_, o);
+    euler_dt_ = context.dt;
+    euler_linearized_ = false;
+  }
+  // The actuators act through lambda only: the body carries its base loads.
+  body_->SetPointForces(base_loads_);
+  CopyStateIn();
+  auto start = Clock::now();
+  if (!euler_linearized_) {  // first update (or after Reset): linearise the current state
+    if (!euler_->Update(sim_, actuator_rows_, effector_rows_, &snapshot_.blocks)) {
+      Publish(false);
+      return;
+    }
+  }
+  // The step under the newest lambda, from the factor of the last update (no solve):
+  // H x' = W lambda + delta_free exactly for the W the QP used (to round-off), so that the
+  // linearisation error measures only a lambda computed on an older W (threaded loop).
+  euler_->Step(applied_.lambda, sim_);
+  CopyStateOut();
+  newtonSeconds.set(std::chrono::duration<double>(Clock::now() - start).count());
+  newtonIterations.set(0);
+  status.set("stepped");
+  MeasureEffectors();
+  // Linearise the next step at the new state and publish.
+  start = Clock::now();
+  const bool ok = euler_->Update(sim_, actuator_rows_, effector_rows_, &snapshot_.blocks);
+  snapshot_.blocks.lambda = applied_.lambda;  // the forces held so far (variation limits)
+  factorSeconds.set(std::chrono::duration<double>(Clock::now() - start).count());
+  complianceSeconds.set(0.0);  // included in factorSeconds
+  euler_linearized_ = ok;
+  Publish(ok);
+}
+
+void InverseFemSolver::MeasureEffectors() {
   // Effector positions, and the linearisation error of the prediction made for this lambda.
   const Eigen::VectorXd h_e = effector_rows_.Evaluate(sim_.x);
   snapshot_.effector_positions.resize(effectors.size());
@@ -257,20 +328,20 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
     linearizationError.set(worst);
   }
   snapshot_.linearization_error = linearizationError.value();
-  // Linearise at the new equilibrium and publish.
-  ComplianceBlocks& blocks = snapshot_.blocks;
-  const bool ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
-                                         &blocks);
-  factorSeconds.set(linearization_->timings().factor_seconds);
-  complianceSeconds.set(linearization_->timings().compliance_seconds);
+}
+
+bool InverseFemSolver::Publish(bool ok) {
   if (!ok) {
     status.set("factorization_failed");
-    SetInvalid("the tangent stiffness is not positive definite (is the body held?)");
-    return;
+    SetInvalid(dynamics.value() == InverseDynamics::implicitEuler
+                   ? "the implicit-Euler matrix is not positive definite"
+                   : "the tangent stiffness is not positive definite (is the body held?)");
+    return false;
   }
-  blocks.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
+  snapshot_.blocks.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
   compliance_.Publish(snapshot_);
   updates.set(updates.value() + 1);
+  return true;
 }
 
 // ---------------------------------------------------------------------------------------------

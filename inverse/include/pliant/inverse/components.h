@@ -26,9 +26,12 @@
 // the end of step k is the equilibrium under lambda_{k-1}. Repeated steps on a fixed target
 // are Newton-like iterations on the nonlinear inverse problem.
 //
-// Quasi-static only: the body has no rigid-body modes (hold it with FixedConstraint, e.g. its
-// base in the palm or on the table), else K is singular and the FEM solver reports
-// `factorization_failed`.
+// Quasi-statically (dynamics="quasiStatic", the default) the body must have no rigid-body modes
+// (hold it with FixedConstraint, e.g. its base in the palm or on the table), else K is singular
+// and the FEM solver reports `factorization_failed`. With dynamics="implicitEuler" each FEM
+// update is one implicit-Euler step (h = the FEM loop's dt) under the forces the QP chose on
+// W = h^2 H A^-1 H^T of that very step (ImplicitEulerLinearization), so the QP's prediction is
+// where the step lands.
 // Threads: with the QP loop in its own thread, the two solvers exchange data only through their
 // LatestValue mailboxes. Every output of the actuators, effectors and QPInverseSolver is
 // written by the QP loop (put them, the trajectory and their monitor in the QP's sub-loop: the
@@ -152,12 +155,26 @@ struct InverseCommand {
   std::uint64_t fem_step = 0;  ///< the compliance it was computed on
 };
 
+/// The mechanics the compliance W linearises (compliance.h).
+PLIANT_ENUM(InverseDynamics, quasiStatic, implicitEuler);
+
 /// The FEM loop of the inverse problem (see the top of the file).
 class InverseFemSolver final : public fem::SoftBodySolverComponent {
  public:
   PLIANT_LINK_LIST(ForcePointActuator, actuators, "The actuators (fingertips)", .required = true);
   PLIANT_LINK_LIST(PositionEffector, effectors, "The effectors (controlled points)",
                    .required = true);
+  PLIANT_FIELD(InverseDynamics, dynamics, InverseDynamics::quasiStatic, "",
+               "quasiStatic: each update is the equilibrium under the forces (Newton), W = H "
+               "K^-1 H^T; implicitEuler: each update is one step of fem::ImplicitEulerSolver "
+               "(EulerImplicitSolver's scheme, h = this solver's loop dt) with the forces "
+               "acting during it, W = h^2 H A^-1 H^T, A = (1 + h a_m) M + h (h + a_k) K");
+  PLIANT_FIELD(double, rayleighStiffness, 0.1, "s",
+               "implicitEuler: Rayleigh damping on the stiffness a_k (as EulerImplicitSolver)",
+               .min = 0.0);
+  PLIANT_FIELD(double, rayleighMass, 0.1, "1/s",
+               "implicitEuler: Rayleigh damping on the mass a_m (as EulerImplicitSolver)",
+               .min = 0.0);
   PLIANT_FIELD(int, maxIterations, 30, "", "Newton iteration cap of the forward solve",
                .min = 1.0);
   PLIANT_FIELD(double, forceTolerance, 1e-10, "",
@@ -178,9 +195,9 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
                "(300 ms instead of 30 ms per update on a loaded machine); 0: leave as is",
                .min = 0.0, .max = 256.0);
   PLIANT_FIELD(std::string, status, "", "",
-               "Output: the forward solve's Newton status (converged, max_iterations, ...), or "
-               "factorization_failed when K is not positive definite",
-               .kind = FieldKind::kOutput);
+               "Output: the forward solve's Newton status (converged, max_iterations, ...; "
+               "implicitEuler: stepped), or factorization_failed when K (A) is not positive "
+               "definite", .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, newtonIterations, 0, "", "Output: Newton iterations of the last solve",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(double, linearizationError, 0.0, "m",
@@ -193,11 +210,13 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   PLIANT_FIELD(double, complianceSeconds, 0.0, "s",
                "Output: the compliance solves and W of the last update",
                .kind = FieldKind::kOutput);
-  PLIANT_FIELD(double, newtonSeconds, 0.0, "s", "Output: the forward Newton solve",
+  PLIANT_FIELD(double, newtonSeconds, 0.0, "s",
+               "Output: the forward Newton solve (implicitEuler: the step)",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, updates, 0, "", "Output: compliance updates published",
                .kind = FieldKind::kOutput);
 
+  void Init() override;
   void BwdInit() override;
   void Reset() override;
   void Solve(const core::StepContext& context) override;
@@ -222,6 +241,12 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   std::vector<fem::PointForce> base_loads_;
   std::unique_ptr<fem::StaticNewtonSolver> newton_;
   std::unique_ptr<QuasiStaticLinearization> linearization_;
+  void SolveImplicitEuler(const core::StepContext& context);
+  void MeasureEffectors();  // snapshot_.effector_positions and linearizationError from sim_.x
+  bool Publish(bool ok);    // publishes snapshot_ (false: goes invalid)
+  std::unique_ptr<ImplicitEulerLinearization> euler_;
+  double euler_dt_ = 0;
+  bool euler_linearized_ = false;  // euler_ holds the linearisation at the current state
   core::LatestValue<FemSnapshot> compliance_;
   core::LatestValue<InverseCommand> command_;
   std::uint64_t command_seen_ = 0;
