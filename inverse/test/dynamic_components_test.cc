@@ -2,7 +2,8 @@
 // fem::ImplicitEulerSolver under the QP's forces. Checked against that solver, run beside the
 // scene on an identical SoftBody with the same forces as point loads: the states agree to
 // round-off, and the step lands where the QP's linear prediction said (the step is linear in
-// lambda). Also: the object tracks a target from XML, the bundled scene runs, bad input.
+// lambda). Also: the object tracks a target from XML, Reset replays, the bundled scene runs,
+// bad input.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -150,6 +151,25 @@ TEST(InverseDynamic, TheTwoRateLoopTracksAndIsDeterministic) {
   const auto a = run();
   EXPECT_EQ(a, run());  // bitwise
   EXPECT_LT((a[162] - Vec3(0.0015, 0, 0.0596)).head<2>().norm(), 2e-5);
+}
+
+TEST(InverseDynamic, ResetReplaysTheSameRun) {
+  // Reset forgets the kept linearisation: the replay re-linearises the restored state.
+  auto scene = core::Scene::LoadString(
+      SceneXml("dynamics=\"implicitEuler\"", "target=\"-0.001 0.001 0.0596\" weight=\"1 1 0\""),
+      "dynamic.xml");
+  scene->Init();
+  auto* dof = scene->Find<fem::MechanicalObject>("object/dof");
+  auto run = [&]() {
+    for (int k = 0; k < 15; ++k) EXPECT_TRUE(scene->Step().ok);
+    return std::make_pair(dof->position.value(), dof->velocity.value());
+  };
+  const auto a = run();
+  scene->Reset();
+  EXPECT_EQ(scene->Find<InverseFemSolver>("object/fem")->updates.value(), 0);
+  const auto b = run();
+  EXPECT_EQ(a.first, b.first);  // bitwise
+  EXPECT_EQ(a.second, b.second);
 }
 
 TEST(InverseDynamic, BadInputIsRefusedWithFileAndLine) {
