@@ -14,6 +14,8 @@
 #include "pliant/calibration/calibrate.h"
 #include "pliant/calibration/recording.h"
 #include "pliant/core/error.h"
+#include "pliant/fem/mesh_io.h"
+#include "pliant/fem/mesh_refine.h"
 
 namespace pliant::app {
 
@@ -32,6 +34,8 @@ struct CalibrateArgs {
   double ftol = 1e-7;
   double voxel = 0.0;
   bool no_align = false;
+  bool no_refine_alignment = false;
+  int subdivide = 0;
   bool point_to_point = false;
   int refine = 4;
   bool no_pictures = false;
@@ -78,6 +82,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.ftol_rel = a.ftol;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
+  o.refine_alignment = !a.no_refine_alignment;
   PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
                      a.refine, " must be in [1, 16]");
   o.refine = a.refine;
@@ -96,7 +101,9 @@ int RunCalibrate(const CalibrateArgs& a) {
       std::fflush(stderr);
     };
   }
-  const calibration::Recording rec = calibration::LoadRecording(a.recording);
+  PLIANT_CHECK_INPUT(a.subdivide >= 0 && a.subdivide <= 2, SourceLocation{"--subdivide"},
+                     "subdivide = ", a.subdivide, " must be 0, 1 or 2");
+  calibration::Recording rec = calibration::LoadRecording(a.recording);
   const std::filesystem::path out =
       a.out.empty() ? std::filesystem::path("calibration-" +
                                             std::filesystem::absolute(a.recording)
@@ -104,6 +111,19 @@ int RunCalibrate(const CalibrateArgs& a) {
                                                 .filename()
                                                 .string())
                     : std::filesystem::path(a.out);
+  if (a.subdivide > 0) {
+    // The recording's vertices keep their indices in the refined mesh, so its loads and
+    // markers stay valid; the refined mesh is written with the outputs (calibrated.xml uses it).
+    const std::size_t tets = rec.mesh.tetrahedra.size();
+    rec.mesh = fem::SubdivideTetMesh(rec.mesh, a.subdivide);
+    std::filesystem::create_directories(out);
+    rec.mesh_file = std::filesystem::absolute(out / "object-subdivided.msh");
+    fem::WriteGmshMesh(rec.mesh, rec.mesh_file);
+    if (!a.quiet)
+      std::cerr << "calibrate: mesh subdivided " << a.subdivide << "x: " << tets << " -> "
+                << rec.mesh.tetrahedra.size() << " tetrahedra (" << rec.mesh_file.string()
+                << ")\n";
+  }
   const calibration::CalibrationResult r = calibration::Calibrate(rec, o);
   if (!a.quiet && tty) std::cerr << "\n";
   calibration::WriteCalibrationOutputs(rec, o, r, out, !a.no_pictures);
@@ -156,8 +176,14 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--refine", args->refine,
                   "X_V: visible surface subdivided k times (1: the visible vertices, the paper)");
   cmd->add_flag("--point-to-point", args->point_to_point,
-                "First term of eq. (4) point to point, as the paper (default: point to plane)");
+                "Eq. (4) between point sets, as the paper (default: to surfaces: point to plane "
+                "along the model's facets, and cloud point to simulated surface)");
   cmd->add_flag("--no-align", args->no_align, "Trust the recording's registration (no ICP)");
+  cmd->add_option("--subdivide", args->subdivide,
+                  "Refine the recording's mesh N times (each tetrahedron into 8) before fitting: "
+                  "linear tetrahedra on a coarse mesh are too stiff");
+  cmd->add_flag("--no-refine-alignment", args->no_refine_alignment,
+                "Keep the rest-frame ICP alignment (no refinement on all frames and refit)");
   cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
   cmd->add_flag("--quiet", args->quiet, "No progress and no summary");
   return {cmd, [args] { return RunCalibrate(*args); }};

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <random>
 #include <set>
@@ -53,44 +54,77 @@ Cloud Transform(const Eigen::Isometry3d& t, const Cloud& c) {
 class RefinedSurface {
  public:
   RefinedSurface(const std::vector<fem::Triangle>& triangles, int refine)
-      : triangles_(triangles), k_(std::max(1, refine)) {
-    std::set<std::pair<int, int>> edges;
-    for (const auto& t : triangles_)
-      for (int e = 0; e < 3; ++e)
-        edges.insert({std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])});
-    edges_.assign(edges.begin(), edges.end());
-  }
-  /// With `normals` (#V unit vertex normals) given, `out_normals` gets the interpolated,
-  /// renormalised normal of each point.
+      : triangles_(triangles), k_(std::max(1, refine)) {}
   std::vector<Eigen::Vector3d> Points(const std::vector<Eigen::Vector3d>& x,
-                                      const std::vector<bool>& visible,
-                                      const std::vector<Eigen::Vector3d>* normals = nullptr,
-                                      std::vector<Eigen::Vector3d>* out_normals = nullptr) const {
-    std::vector<Eigen::Vector3d> out = Interpolate(x, visible);
-    if (normals && out_normals) {
-      *out_normals = Interpolate(*normals, visible);
-      for (auto& n : *out_normals) n.normalize();
+                                      const std::vector<bool>& visible) const {
+    return Interpolate(x, visible);
+  }
+  /// Points(x, visible) with the facets through each point (residuals.h SurfacePoints):
+  /// a vertex's incident boundary triangles, an edge's two, a triangle's interior its own.
+  SurfacePoints Surface(const std::vector<Eigen::Vector3d>& x,
+                        const std::vector<bool>& visible) const {
+    const std::vector<Eigen::Vector3d> face = fem::FaceNormals(x, triangles_);
+    std::vector<std::vector<int>> incident(x.size());
+    std::map<std::pair<int, int>, std::vector<int>> edge_faces;
+    for (std::size_t f = 0; f < triangles_.size(); ++f) {
+      const auto& t = triangles_[f];
+      for (int e = 0; e < 3; ++e) {
+        incident[t[e]].push_back(static_cast<int>(f));
+        edge_faces[{std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])}].push_back(
+            static_cast<int>(f));
+      }
+    }
+    SurfacePoints out;
+    auto add = [&](const Eigen::Vector3d& p, const std::vector<int>& faces) {
+      out.points.push_back(p);
+      for (int f : faces) out.normals.push_back(face[f]);
+      out.normal_start.push_back(static_cast<int>(out.normals.size()));
+    };
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (visible[i]) add(x[i], incident[i]);
+    if (k_ == 1) return out;
+    const std::vector<bool> tri_visible = TrianglesVisible(visible);
+    for (const auto& [a, b] : VisibleEdges(tri_visible))
+      for (int i = 1; i < k_; ++i)
+        add(x[a] + (x[b] - x[a]) * (double(i) / k_), edge_faces.at({a, b}));
+    for (std::size_t f = 0; f < triangles_.size(); ++f) {
+      if (!tri_visible[f]) continue;
+      const auto& t = triangles_[f];
+      for (int i = 1; i < k_; ++i)
+        for (int j = 1; i + j < k_; ++j)
+          add((i * x[t[0]] + j * x[t[1]] + (k_ - i - j) * x[t[2]]) / double(k_),
+              {static_cast<int>(f)});
     }
     return out;
   }
 
  private:
+  std::vector<bool> TrianglesVisible(const std::vector<bool>& visible) const {
+    std::vector<bool> tri_visible(triangles_.size());
+    for (std::size_t f = 0; f < triangles_.size(); ++f) {
+      const auto& t = triangles_[f];
+      tri_visible[f] = visible[t[0]] && visible[t[1]] && visible[t[2]];
+    }
+    return tri_visible;
+  }
+  std::set<std::pair<int, int>> VisibleEdges(const std::vector<bool>& tri_visible) const {
+    std::set<std::pair<int, int>> edges;
+    for (std::size_t f = 0; f < triangles_.size(); ++f) {
+      if (!tri_visible[f]) continue;
+      const auto& t = triangles_[f];
+      for (int e = 0; e < 3; ++e)
+        edges.insert({std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])});
+    }
+    return edges;
+  }
   std::vector<Eigen::Vector3d> Interpolate(const std::vector<Eigen::Vector3d>& x,
                                            const std::vector<bool>& visible) const {
     std::vector<Eigen::Vector3d> out;
     for (std::size_t i = 0; i < x.size(); ++i)
       if (visible[i]) out.push_back(x[i]);
     if (k_ == 1) return out;
-    std::vector<bool> tri_visible(triangles_.size());
-    std::set<std::pair<int, int>> visible_edges;
-    for (std::size_t f = 0; f < triangles_.size(); ++f) {
-      const auto& t = triangles_[f];
-      tri_visible[f] = visible[t[0]] && visible[t[1]] && visible[t[2]];
-      if (!tri_visible[f]) continue;
-      for (int e = 0; e < 3; ++e)
-        visible_edges.insert({std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])});
-    }
-    for (const auto& [a, b] : visible_edges)
+    const std::vector<bool> tri_visible = TrianglesVisible(visible);
+    for (const auto& [a, b] : VisibleEdges(tri_visible))
       for (int i = 1; i < k_; ++i) out.push_back(x[a] + (x[b] - x[a]) * (double(i) / k_));
     for (std::size_t f = 0; f < triangles_.size(); ++f) {
       if (!tri_visible[f]) continue;
@@ -103,9 +137,90 @@ class RefinedSurface {
   }
 
   std::vector<fem::Triangle> triangles_;
-  std::vector<std::pair<int, int>> edges_;
   int k_;
 };
+
+
+// The boundary triangles with a vertex flagged: the surface a cloud point may lie on (a
+// silhouette triangle is partly in the cloud).
+std::vector<bool> TrianglesSeen(const std::vector<fem::Triangle>& boundary,
+                                const std::vector<bool>& vertices) {
+  std::vector<bool> seen(boundary.size());
+  for (std::size_t f = 0; f < boundary.size(); ++f)
+    seen[f] = vertices[boundary[f][0]] || vertices[boundary[f][1]] || vertices[boundary[f][2]];
+  return seen;
+}
+
+struct AlignmentRefinement {
+  Eigen::Isometry3d transform = Eigen::Isometry3d::Identity();
+  int iterations = 0;
+  double rms = 0;  // m, point-to-surface over the kept points, at the end
+};
+
+// One rigid motion D of all the clouds (already aligned on the rest frame) minimising their
+// point-to-surface distances to their own frames' surfaces (the simulated shapes), by
+// Gauss-Newton on the point-to-plane residuals r = n . (D y - p) (p the nearest surface point,
+// n its triangle's normal; D linearised as y + w x y + t), trimmed at 3 robust sigmas and at
+// `max_distance`. The rest frame alone leaves a rotation about an axis of symmetry of the
+// object (a cylinder's) undetermined; the dents of the loaded frames determine it.
+AlignmentRefinement RefineAlignment(const std::vector<const Cloud*>& clouds,
+                                    const std::vector<SurfaceDistance>& surfaces,
+                                    int max_points_per_frame, double max_distance) {
+  AlignmentRefinement out;
+  struct Row {
+    Eigen::Matrix<double, 6, 1> j;
+    double r;
+  };
+  std::vector<Row> rows;
+  std::vector<double> abs_r;
+  for (int it = 0; it < 30; ++it) {
+    rows.clear();
+    for (std::size_t k = 0; k < clouds.size(); ++k) {
+      const Cloud& c = *clouds[k];
+      if (surfaces[k].empty()) continue;
+      const std::size_t stride =
+          std::max<std::size_t>(1, (c.size() + max_points_per_frame - 1) / max_points_per_frame);
+      for (std::size_t i = 0; i < c.size(); i += stride) {
+        const Eigen::Vector3d z = out.transform * c[i];
+        Eigen::Vector3d p, n;
+        const double d2 = surfaces[k].SquaredDistance(z, &p, &n);
+        if (d2 > max_distance * max_distance || n.squaredNorm() == 0) continue;
+        Row row;
+        row.r = n.dot(z - p);
+        row.j << z.cross(n), n;
+        rows.push_back(row);
+      }
+    }
+    if (rows.size() < 6) break;
+    abs_r.resize(rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) abs_r[i] = std::abs(rows[i].r);
+    std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
+    const double cut = std::max(3 * 1.4826 * abs_r[abs_r.size() / 2], 1e-6);
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    double ss = 0;
+    int kept = 0;
+    for (const Row& row : rows) {
+      if (std::abs(row.r) > cut) continue;
+      a.noalias() += row.j * row.j.transpose();
+      b.noalias() += row.j * row.r;
+      ss += row.r * row.r;
+      ++kept;
+    }
+    out.rms = kept > 0 ? std::sqrt(ss / kept) : 0;
+    out.iterations = it + 1;
+    // A touch of Levenberg damping keeps a direction the data hardly see from running away.
+    a.diagonal().array() += 1e-12 * a.trace();
+    const Eigen::Matrix<double, 6, 1> delta = -a.ldlt().solve(b);
+    const Eigen::Vector3d w = delta.head<3>(), t = delta.tail<3>();
+    Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
+    if (w.norm() > 0) step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    step.translation() = t;
+    out.transform = step * out.transform;
+    if (w.norm() < 1e-7 && t.norm() < 1e-8) break;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -222,12 +337,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
 
   // 3. Scenes, trees, visibility.
   std::vector<PointTree> trees;
-  std::vector<std::vector<Eigen::Vector3d>> normals;
-  for (int f : loaded) {
-    trees.emplace_back(filtered[f]);
-    normals.push_back(options.point_to_plane ? trees.back().EstimateNormals(options.normal_neighbours)
-                                             : std::vector<Eigen::Vector3d>{});
-  }
+  for (int f : loaded) trees.emplace_back(filtered[f]);
   std::optional<VisibilityRenderer> view;
   if (rec.camera)
     view.emplace(*rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
@@ -238,7 +348,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   const double support_clearance = 1.5 * options.filter.plane_keep_above;
   std::vector<FrameSimulation> last_sims;
   std::vector<ChamferResult> last_res;
-  std::vector<std::vector<bool>> last_vis;
+  std::vector<std::vector<bool>> last_vis, last_loose;
   auto evaluate = [&](const Eigen::VectorXd& u) {
     Eigen::VectorXd values(dim);
     for (int k = 0; k < dim; ++k) values[k] = fit[k].FromUnit(std::clamp(u[k], 0.0, 1.0));
@@ -249,6 +359,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     for (const auto& fs : last_sims) result.newton_iterations += fs.newton_iterations;
     last_res.clear();
     last_vis.clear();
+    last_loose.clear();
     double total = 0;
     bool ok = true;
     for (std::size_t k = 0; k < last_sims.size(); ++k) {
@@ -270,17 +381,21 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       }
       result.visibility_seconds += Seconds(t0);
       t0 = std::chrono::steady_clock::now();
-      std::vector<Eigen::Vector3d> vertex_normals, y_normals;
-      if (options.point_to_plane) vertex_normals = fem::VertexNormals(s.positions, boundary);
-      const std::vector<Eigen::Vector3d> model_y =
-          refined.Points(s.positions, loose, options.point_to_plane ? &vertex_normals : nullptr,
-                         &y_normals);
-      last_res.push_back(ChamferError(refined.Points(s.positions, vis), model_y, trees[k],
-                                      options.alpha,
-                                      options.point_to_plane ? &normals[k] : nullptr,
-                                      options.point_to_plane ? &y_normals : nullptr));
+      if (options.point_to_plane) {
+        // The second term's surface: every triangle with a vertex the camera may see (a
+        // silhouette triangle is partly in the cloud).
+        const SurfaceDistance surface(s.positions, boundary, TrianglesSeen(boundary, loose),
+                                      options.refine);
+        last_res.push_back(SurfaceChamferError(refined.Surface(s.positions, vis), surface,
+                                               trees[k], options.alpha));
+      } else {
+        last_res.push_back(ChamferError(refined.Points(s.positions, vis),
+                                        refined.Points(s.positions, loose), trees[k],
+                                        options.alpha));
+      }
       result.error_seconds += Seconds(t0);
       last_vis.push_back(std::move(vis));
+      last_loose.push_back(std::move(loose));
       total += last_res.back().error;
     }
     if (!ok || !std::isfinite(total)) return kHuge;
@@ -291,6 +406,61 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   const auto t_fit = std::chrono::steady_clock::now();
   result.optimizer = MinimizeNelderMead(evaluate, dim, options.optimizer, options.on_evaluation);
   int evaluations = result.optimizer.evaluations;
+
+  // 4b. The alignment again, on every frame at the first optimum's shapes, then a refit from
+  // that optimum with the new alignment (one more start, a smaller simplex).
+  if (options.align && options.refine_alignment) {
+    evaluate(result.optimizer.u);
+    ++evaluations;
+    std::vector<const Cloud*> clouds;
+    std::vector<SurfaceDistance> surfaces;
+    if (std::find(loaded.begin(), loaded.end(), align_frame) == loaded.end()) {
+      clouds.push_back(&filtered[align_frame]);
+      surfaces.emplace_back(rec.mesh.points, boundary, TrianglesSeen(boundary, rest_visible),
+                            options.refine);
+    }
+    for (std::size_t k = 0; k < loaded.size(); ++k) {
+      clouds.push_back(&filtered[loaded[k]]);
+      surfaces.emplace_back(last_sims[k].positions, boundary,
+                            TrianglesSeen(boundary, last_loose[k]), options.refine);
+    }
+    const AlignmentRefinement ar = RefineAlignment(
+        clouds, surfaces, options.icp.max_points, options.icp.max_correspondence_distance);
+    result.alignment_refinement = ar.transform;
+    result.alignment_refinement_iterations = ar.iterations;
+    result.alignment_refinement_rms = ar.rms;
+    const double angle = Eigen::AngleAxisd(ar.transform.rotation()).angle() * 180 / M_PI;
+    Log(options, StrCat("alignment refined on all frames: ", angle, " degrees, ",
+                        ar.transform.translation().norm() * 1e3, " mm, rms ", ar.rms * 1e3,
+                        " mm, ", ar.iterations, " iterations"));
+    for (auto& c : filtered) c = Transform(ar.transform, c);
+    result.cloud_to_model = ar.transform * result.cloud_to_model;
+    result.noise_sigma = EstimateNoise(filtered[align_frame], samples);
+    trees.clear();
+    for (int f : loaded) trees.emplace_back(filtered[f]);
+    if (rec.camera)
+      view.emplace(*rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
+                   options.visibility_tolerance);
+    NelderMeadOptions refit = options.optimizer;
+    refit.centres = {result.optimizer.u};
+    refit.initial_step = std::min(refit.initial_step, 0.05);
+    const int first = static_cast<int>(result.optimizer.starts.size());
+    const int offset = evaluations;
+    NelderMeadResult second = MinimizeNelderMead(
+        evaluate, dim, refit, [&](int start, int evaluation, double value, double best) {
+          if (options.on_evaluation) options.on_evaluation(first + start, offset + evaluation, value, best);
+        });
+    evaluations += second.evaluations;
+    for (auto& row : second.trace) {
+      row.start += first;
+      row.evaluation += offset;
+      result.optimizer.trace.push_back(row);
+    }
+    result.optimizer.starts.push_back(second.starts.front());
+    result.optimizer.u = second.u;
+    result.optimizer.value = second.value;
+    result.optimizer.evaluations = evaluations;
+  }
   const Eigen::VectorXd u_best = result.optimizer.u;
 
   // 5. Hessian in the unit cube (stencil kept inside the cube), then natural coordinates.
@@ -538,7 +708,13 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                     {"icp_rms_m", r.icp.rms},
                     {"icp_inlier_fraction", r.icp.inlier_fraction},
                     {"icp_iterations", r.icp.iterations},
-                    {"converged", r.icp.converged}};
+                    {"converged", r.icp.converged},
+                    {"refined_on_all_frames", r.alignment_refinement_iterations > 0},
+                    {"refinement_iterations", r.alignment_refinement_iterations},
+                    {"refinement_rms_m", r.alignment_refinement_rms},
+                    {"refinement_rotation_deg",
+                     Eigen::AngleAxisd(r.alignment_refinement.rotation()).angle() * 180 / M_PI},
+                    {"refinement_translation_m", r.alignment_refinement.translation().norm()}};
   json m = json::array();
   for (int a = 0; a < 4; ++a) {
     json row = json::array();

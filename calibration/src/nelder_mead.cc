@@ -68,11 +68,13 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
 NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::VectorXd&)>& f,
                                     int dimension, const NelderMeadOptions& options,
                                     const std::function<void(int, int, double, double)>& on_evaluation) {
-  PLIANT_ASSERT(dimension >= 1 && options.starts >= 1);
+  PLIANT_ASSERT(dimension >= 1 && (options.starts >= 1 || !options.centres.empty()));
   NelderMeadResult result;
   result.value = HUGE_VAL;
-  const auto centres = StartingPoints(dimension, options.starts);
-  for (int s = 0; s < options.starts; ++s) {
+  const auto centres =
+      options.centres.empty() ? StartingPoints(dimension, options.starts) : options.centres;
+  for (const auto& c : centres) PLIANT_ASSERT(c.size() == dimension, "centre of wrong size");
+  for (int s = 0; s < static_cast<int>(centres.size()); ++s) {
     nlopt::opt opt(nlopt::LN_NELDERMEAD, static_cast<unsigned>(dimension));
     opt.set_lower_bounds(std::vector<double>(dimension, 0.0));
     opt.set_upper_bounds(std::vector<double>(dimension, 1.0));

@@ -1,6 +1,6 @@
 #include "pliant/calibration/residuals.h"
 
-#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -57,29 +57,17 @@ int PointTree::Nearest(const Eigen::Vector3d& query, double* squared_distance) c
   return static_cast<int>(index);
 }
 
+void PointTree::WithinRadius(const Eigen::Vector3d& query, double squared_radius,
+                             std::vector<std::pair<std::size_t, double>>* found) const {
+  found->clear();
+  if (!impl_->tree) return;
+  nanoflann::SearchParams params;
+  params.sorted = false;
+  impl_->tree->radiusSearch(query.data(), squared_radius, *found, params);
+}
+
 const std::vector<Eigen::Vector3d>& PointTree::points() const { return impl_->points; }
 
-std::vector<Eigen::Vector3d> PointTree::EstimateNormals(int k) const {
-  const auto& p = impl_->points;
-  std::vector<Eigen::Vector3d> n(p.size(), Eigen::Vector3d::UnitZ());
-  if (p.size() < 3) return n;
-  const std::size_t kk = std::min<std::size_t>(std::max(k, 3), p.size());
-  std::vector<std::size_t> idx(kk);
-  std::vector<double> d2(kk);
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    nanoflann::KNNResultSet<double, std::size_t> result(kk);
-    result.init(idx.data(), d2.data());
-    impl_->tree->findNeighbors(result, p[i].data(), nanoflann::SearchParams());
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (std::size_t j = 0; j < kk; ++j) mean += p[idx[j]];
-    mean /= static_cast<double>(kk);
-    Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
-    for (std::size_t j = 0; j < kk; ++j) c += (p[idx[j]] - mean) * (p[idx[j]] - mean).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c);
-    n[i] = eig.eigenvectors().col(0).normalized();
-  }
-  return n;
-}
 bool PointTree::empty() const { return impl_->points.empty(); }
 
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& visible,
@@ -123,8 +111,7 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vec
 
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
                            const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
-                           double alpha, const std::vector<Eigen::Vector3d>* cloud_normals,
-                           const std::vector<Eigen::Vector3d>* model_y_normals) {
+                           double alpha) {
   ChamferResult r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.n_visible = static_cast<int>(model_x.size());
@@ -139,11 +126,7 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
   r.vertex_residual.resize(model_x.size());
   for (std::size_t i = 0; i < model_x.size(); ++i) {
     double d2 = 0;
-    const int j = cloud.Nearest(model_x[i], &d2);
-    if (cloud_normals) {
-      const double d = (*cloud_normals)[j].dot(model_x[i] - cloud.points()[j]);
-      d2 = d * d;
-    }
+    cloud.Nearest(model_x[i], &d2);
     sx += d2;
     r.vertex_residual[i] = std::sqrt(d2);
   }
@@ -152,11 +135,154 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
   r.cloud_residual.resize(cloud.points().size());
   for (std::size_t j = 0; j < cloud.points().size(); ++j) {
     double d2 = 0;
-    const int i = tree.Nearest(cloud.points()[j], &d2);
-    if (model_y_normals) {
-      const double d = (*model_y_normals)[i].dot(cloud.points()[j] - model_y[i]);
-      d2 = d * d;
+    tree.Nearest(cloud.points()[j], &d2);
+    sy += d2;
+    r.cloud_residual[j] = std::sqrt(d2);
+  }
+  r.term_x = sx / r.n_visible;
+  r.term_y = sy / r.n_cloud;
+  r.error = r.term_x + alpha * r.term_y;
+  return r;
+}
+
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  // Voronoi regions of the vertices, then of the edges, else the face.
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double sum = va + vb + vc;
+  if (!(sum > 0)) {  // degenerate (zero-area) triangle: the nearest of its edges
+    Eigen::Vector3d best = a;
+    for (const auto& [u, v] : {std::pair{a, b}, std::pair{b, c}, std::pair{c, a}}) {
+      const Eigen::Vector3d e = v - u;
+      const double len2 = e.squaredNorm();
+      const double t = len2 > 0 ? std::clamp(e.dot(p - u) / len2, 0.0, 1.0) : 0.0;
+      const Eigen::Vector3d q = u + t * e;
+      if ((q - p).squaredNorm() < (best - p).squaredNorm()) best = q;
     }
+    return best;
+  }
+  return a + ab * (vb / sum) + ac * (vc / sum);
+}
+
+struct SurfaceDistance::Impl {
+  std::vector<Eigen::Vector3d> corners;  // 3 per flagged triangle
+  std::vector<int> owner;                // triangle (0..n-1 of the flagged) of each sample
+  double reach = 0;                      // r_max: every triangle point is this near a sample
+  PointTree samples{std::vector<Eigen::Vector3d>{}};
+  mutable std::vector<std::pair<std::size_t, double>> found;
+  mutable std::vector<int> seen;         // query stamp per triangle
+  mutable int stamp = 0;
+};
+
+SurfaceDistance::SurfaceDistance(const std::vector<Eigen::Vector3d>& x,
+                                 const std::vector<fem::Triangle>& triangles,
+                                 const std::vector<bool>& use, int samples_per_edge)
+    : impl_(std::make_unique<Impl>()) {
+  PLIANT_ASSERT(use.size() == triangles.size(), "one flag per triangle");
+  const int k = std::max(1, samples_per_edge);
+  std::vector<Eigen::Vector3d> pts;
+  for (std::size_t f = 0; f < triangles.size(); ++f) {
+    if (!use[f]) continue;
+    const auto& t = triangles[f];
+    const Eigen::Vector3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
+    const int id = static_cast<int>(impl_->corners.size() / 3);
+    impl_->corners.insert(impl_->corners.end(), {a, b, c});
+    // The k-subdivision's vertices: each sub-triangle has edges of at most L / k, and a point
+    // of a triangle is within (longest edge) / sqrt(3) of one of its vertices.
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    impl_->reach = std::max(impl_->reach, longest / k / std::sqrt(3.0));
+    for (int i = 0; i <= k; ++i)
+      for (int j = 0; i + j <= k; ++j) {
+        pts.push_back((i * a + j * b + (k - i - j) * c) / double(k));
+        impl_->owner.push_back(id);
+      }
+  }
+  impl_->reach *= 1 + 1e-9;
+  impl_->samples = PointTree(std::move(pts));
+  impl_->seen.assign(impl_->corners.size() / 3, -1);
+}
+SurfaceDistance::~SurfaceDistance() = default;
+SurfaceDistance::SurfaceDistance(SurfaceDistance&&) noexcept = default;
+SurfaceDistance& SurfaceDistance::operator=(SurfaceDistance&&) noexcept = default;
+bool SurfaceDistance::empty() const { return impl_->corners.empty(); }
+int SurfaceDistance::num_triangles() const { return static_cast<int>(impl_->corners.size() / 3); }
+
+double SurfaceDistance::SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3d* closest,
+                                        Eigen::Vector3d* normal) const {
+  PLIANT_ASSERT(!empty(), "SurfaceDistance on an empty surface");
+  double d2 = 0;
+  impl_->samples.Nearest(q, &d2);
+  const double radius = std::sqrt(d2) + impl_->reach;
+  impl_->samples.WithinRadius(q, radius * radius, &impl_->found);
+  const int stamp = ++impl_->stamp;
+  double best = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d best_point = q;
+  int best_triangle = -1;
+  for (const auto& [index, unused] : impl_->found) {
+    const int t = impl_->owner[index];
+    if (impl_->seen[t] == stamp) continue;
+    impl_->seen[t] = stamp;
+    const Eigen::Vector3d p = ClosestPointOnTriangle(q, impl_->corners[3 * t],
+                                                     impl_->corners[3 * t + 1],
+                                                     impl_->corners[3 * t + 2]);
+    const double e2 = (p - q).squaredNorm();
+    if (e2 < best) best = e2, best_point = p, best_triangle = t;
+  }
+  if (closest) *closest = best_point;
+  if (normal) {
+    const Eigen::Vector3d* c = &impl_->corners[3 * best_triangle];
+    const Eigen::Vector3d n = (c[1] - c[0]).cross(c[2] - c[0]);
+    const double len = n.norm();
+    *normal = len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
+  }
+  return best;
+}
+
+ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
+                                  const SurfaceDistance& model_surface, const PointTree& cloud,
+                                  double alpha) {
+  PLIANT_ASSERT(model_x.normal_start.size() == model_x.points.size() + 1,
+                "SurfacePoints: one normal range per point");
+  ChamferResult r;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  r.n_visible = model_x.size();
+  r.n_cloud = static_cast<int>(cloud.points().size());
+  if (model_x.points.empty() || model_surface.empty() || cloud.empty()) {
+    r.error = std::numeric_limits<double>::infinity();
+    r.vertex_residual.assign(model_x.points.size(), nan);
+    r.cloud_residual.assign(cloud.points().size(), nan);
+    return r;
+  }
+  double sx = 0;
+  r.vertex_residual.resize(model_x.points.size());
+  for (std::size_t i = 0; i < model_x.points.size(); ++i) {
+    const Eigen::Vector3d& x = model_x.points[i];
+    const Eigen::Vector3d dx = x - cloud.points()[cloud.Nearest(x, nullptr)];
+    double d = dx.norm();  // no plane given: point to point
+    for (int k = model_x.normal_start[i]; k < model_x.normal_start[i + 1]; ++k)
+      d = std::min(d, std::abs(model_x.normals[k].dot(dx)));
+    sx += d * d;
+    r.vertex_residual[i] = d;
+  }
+  double sy = 0;
+  r.cloud_residual.resize(cloud.points().size());
+  for (std::size_t j = 0; j < cloud.points().size(); ++j) {
+    const double d2 = model_surface.SquaredDistance(cloud.points()[j]);
     sy += d2;
     r.cloud_residual[j] = std::sqrt(d2);
   }

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "pliant/calibration/synth.h"
 #include "pliant/calibration/visibility.h"
 #include "pliant/fem/mesh_io.h"
 #include "pliant/fem/mesh_topology.h"
@@ -97,10 +98,11 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   o.optimizer.max_evaluations = 150;
   const CalibrationResult r = Calibrate(rec, o);
   ASSERT_EQ(r.parameters.size(), 2u);
-  // Not to 1e-3: the cloud's PCA normals are wrong within a neighbourhood of the box's edges,
-  // which leaves a 0.2 mm residual at the truth and biases nu (docs/calibration.md).
-  EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 5e-3);
-  EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.012);
+  // Measured: E +0.05 %, nu +0.003, rms 7 um; what remains is the ICP's alignment (checked
+  // below to 0.2 mm / 0.1 degree), not the metric (with PCA cloud normals and interpolated
+  // model normals it was 0.2 mm rms and nu within 0.012).
+  EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 2e-3);
+  EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.006);
   // The misregistration was undone: T ~ M^-1.
   const Eigen::Isometry3d residual = r.cloud_to_model * truth.misregistration;
   EXPECT_LT(residual.translation().norm(), 2e-4);
@@ -108,7 +110,7 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_TRUE(r.icp.converged);
   // Noise-free samples: tiny noise, a residual far below a millimetre, identifiable.
   EXPECT_LT(r.noise_sigma, 2e-4);
-  EXPECT_LT(std::sqrt(r.error), 3e-4);
+  EXPECT_LT(std::sqrt(r.error), 3e-5);
   for (const auto& p : r.parameters) EXPECT_TRUE(p.identifiable) << p.note;
   ASSERT_EQ(r.frames.size(), 2u);
   for (const auto& f : r.frames) EXPECT_EQ(f.solver_status, "converged");
@@ -137,6 +139,36 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_EQ(scene->FindField("object/fem.youngModulus")->ValueString(),
             core::FormatDouble(r.parameters[0].value));
   EXPECT_EQ(scene->FindField("object/loader.filename")->ValueString(), rec.mesh_file.string());
+}
+
+// A noise-free `pliant synth` cylinder (the generator's own FEM, renderer and camera; no
+// misregistration): the surface form of eq. (4) has its minimum at the truth. The paper's
+// point-set form left nu at 0.280 instead of 0.300 on this kind of recording, E fixed
+// (docs/calibration.md). Slow (two loaded frames, ~60 evaluations): PLIANT_SLOW_TESTS=1.
+TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+  SynthOptions so;
+  so.noise_at_0_6m = 0;
+  so.quantisation = 0;
+  so.outlier_fraction = 0;
+  so.misregistration_mm = 0;
+  so.misregistration_deg = 0;
+  so.forces = {0.0, 0.2, 0.4};
+  so.seed = 4;
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth0";
+  std::filesystem::remove_all(dir);
+  WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
+  const Recording rec = LoadRecording(dir);
+  CalibrationOptions o;
+  o.align = false;
+  o.optimizer.starts = 1;
+  // The generator's load and table: a point load, 1e4 N/m per node.
+  o.sets = {{"object/spread.radius", "0"}, {"object/table.stiffness", "10000"}};
+  const CalibrationResult r = Calibrate(rec, o);
+  ASSERT_EQ(r.parameters.size(), 2u);
+  EXPECT_NEAR(r.parameters[0].value / so.young_modulus, 1.0, 2e-3);
+  EXPECT_NEAR(r.parameters[1].value, so.poisson_ratio, 3e-3);
+  EXPECT_LT(std::sqrt(r.error), 2e-5);  // m: the fit is exact, not the sampling's 0.5 mm
 }
 
 TEST(Calibrate, RefusesARecordingWithNothingToFit) {

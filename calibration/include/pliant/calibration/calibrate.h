@@ -52,15 +52,19 @@ struct CalibrationOptions {
   /// centimetres apart, so NN_XV(y) measures the mesh spacing more than the fit: k = 4 brings
   /// it below the depth noise.
   int refine = 4;
-  /// First term of eq. (4) as the point-to-plane distance to the nearest cloud point's
-  /// tangent plane (normals from `normal_neighbours` neighbours), see residuals.h; false: the
-  /// paper's point-to-point distance.
+  /// Eq. (4) measured to surfaces (residuals.h SurfaceChamferError): the first term point to
+  /// plane along the model's own normal, the second the exact distance from each cloud point
+  /// to the simulated surface. false: the paper's point-to-point distances between the point
+  /// sets (with refine = 1, eq. (4) exactly).
   bool point_to_plane = true;
-  int normal_neighbours = 20;
   NelderMeadOptions optimizer;
   CloudFilterOptions filter;
   IcpOptions icp;
   bool align = true;                 ///< false: trust the recording's registration
+  /// After the first fit, refine the alignment on every frame at once (the clouds against
+  /// the simulated shapes at that optimum: the loaded frames' dents fix what the rest frame
+  /// leaves free, e.g. a rotation about a cylinder's axis), then refit from that optimum.
+  bool refine_alignment = true;
   int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)
   double visibility_tolerance = 2e-3;  ///< m (renderer.h depth_tolerance)
   double hessian_step = 0.01;        ///< unit-cube step of the finite-difference Hessian
@@ -102,7 +106,11 @@ struct CalibrationResult {
   long newton_iterations = 0;  ///< over all evaluations and frames
   double noise_sigma = 0;    ///< m, from the rest frame
   IcpResult icp;
-  Eigen::Isometry3d cloud_to_model = Eigen::Isometry3d::Identity();  ///< T
+  Eigen::Isometry3d cloud_to_model = Eigen::Isometry3d::Identity();  ///< T (final)
+  /// The part of T found by the refinement on all frames (identity without it).
+  Eigen::Isometry3d alignment_refinement = Eigen::Isometry3d::Identity();
+  int alignment_refinement_iterations = 0;  ///< 0: not refined
+  double alignment_refinement_rms = 0;      ///< m, point to surface, trimmed, at its end
   std::string alignment_frame;
   Eigen::MatrixXd hessian;     ///< natural coordinates
   Eigen::MatrixXd covariance;  ///< natural coordinates

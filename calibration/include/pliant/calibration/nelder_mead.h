@@ -24,6 +24,9 @@ struct NelderMeadOptions {
   double xtol_abs = 1e-4;         ///< stop when a step moves every coordinate less (unit cube)
   double ftol_rel = 1e-7;         ///< or when the value changes by less than this fraction
   int max_evaluations = 200;      ///< per start
+  /// Explicit starting centres (unit cube); empty: StartingPoints(dimension, starts). When
+  /// given, `starts` is their number.
+  std::vector<Eigen::VectorXd> centres;
 };
 
 struct SimplexTraceRow {

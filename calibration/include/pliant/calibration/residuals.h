@@ -12,7 +12,10 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <utility>
 #include <vector>
+
+#include "pliant/fem/tet_mesh.h"
 
 namespace pliant::calibration {
 
@@ -25,11 +28,11 @@ class PointTree {
   PointTree& operator=(PointTree&&) noexcept;
   /// Index of the nearest point and its squared distance (m^2). The tree must not be empty.
   int Nearest(const Eigen::Vector3d& query, double* squared_distance) const;
+  /// Every point within sqrt(squared_radius) of `query`: (index, squared distance), unsorted.
+  void WithinRadius(const Eigen::Vector3d& query, double squared_radius,
+                    std::vector<std::pair<std::size_t, double>>* found) const;
   const std::vector<Eigen::Vector3d>& points() const;
   bool empty() const;
-  /// Unit normals of the points by PCA of their k nearest neighbours (the eigenvector of the
-  /// smallest eigenvalue of the neighbourhood covariance; sign arbitrary).
-  std::vector<Eigen::Vector3d> EstimateNormals(int k) const;
 
  private:
   struct Impl;
@@ -56,14 +59,72 @@ ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vec
 /// The same with two model point sets: `model_x` for the first term (the points the camera
 /// must have seen) and `model_y` for NN_XV of the second (the points a cloud point may lie on;
 /// a superset, e.g. without the grazing-angle cut). vertex_residual is over `model_x`.
-/// `cloud_normals` (optional, #Y): the first term then uses the point-to-plane distance
-/// |n_y . (x - y)| to the nearest cloud point y instead of |x - y|, which removes the bias of
-/// the cloud's sampling (a noise-free cloud sampled every millimetre leaves |x - y| ~ 0.5 mm
-/// everywhere, and its minimum is not at the true shape). `model_y_normals` (optional, one
-/// per model_y point) does the same for the second term: |n_x . (y - x)| to the nearest x.
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& model_x,
                            const std::vector<Eigen::Vector3d>& model_y, const PointTree& cloud,
-                           double alpha, const std::vector<Eigen::Vector3d>* cloud_normals = nullptr,
-                           const std::vector<Eigen::Vector3d>* model_y_normals = nullptr);
+                           double alpha);
+
+/// Exact distances from points to a triangulated surface (m): the nearest point of the union
+/// of the flagged triangles. A kd-tree holds points sampled on every triangle (its
+/// k-subdivision, so every point of a triangle lies within r_max of a sample of it); a query
+/// takes the nearest sample (distance d) and tests every triangle with a sample within
+/// d + r_max, which contains the nearest triangle, so the answer is exact (checked against
+/// brute force in residuals_test).
+class SurfaceDistance {
+ public:
+  /// `x` (#V positions), `triangles` (#F), `use` (#F flags: the triangles that count).
+  /// samples_per_edge = k >= 1.
+  SurfaceDistance(const std::vector<Eigen::Vector3d>& x, const std::vector<fem::Triangle>& triangles,
+                  const std::vector<bool>& use, int samples_per_edge = 4);
+  ~SurfaceDistance();
+  SurfaceDistance(SurfaceDistance&&) noexcept;
+  SurfaceDistance& operator=(SurfaceDistance&&) noexcept;
+  bool empty() const;
+  int num_triangles() const;  ///< flagged triangles
+  /// Squared distance (m^2) from q to the surface; `closest` (optional): the nearest point;
+  /// `normal` (optional): the unit normal of the triangle it lies on (zero for a zero-area
+  /// triangle). The surface must not be empty.
+  double SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3d* closest = nullptr,
+                         Eigen::Vector3d* normal = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Nearest point of triangle (a, b, c) to p [Ericson, Real-Time Collision Detection, 5.1.5].
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+
+/// The model points of the first term with the planes of the model surface through each: the
+/// unit normals of the facets that contain the point (one inside a facet, two on an edge,
+/// every incident facet at a vertex).
+struct SurfacePoints {
+  std::vector<Eigen::Vector3d> points;   ///< #X (m)
+  std::vector<int> normal_start{0};      ///< #X + 1 offsets into normals
+  std::vector<Eigen::Vector3d> normals;  ///< unit facet normals
+  int size() const { return static_cast<int>(points.size()); }
+  /// Appends a point with its facet normals (none: its first-term distance is point to point).
+  void Add(const Eigen::Vector3d& p, const std::vector<Eigen::Vector3d>& point_normals) {
+    points.push_back(p);
+    normals.insert(normals.end(), point_normals.begin(), point_normals.end());
+    normal_start.push_back(static_cast<int>(normals.size()));
+  }
+};
+
+/// Eq. (4) with each term measured to a surface instead of a point set (the default of
+/// `pliant calibrate`, see docs/calibration.md):
+///  - first term: for each model point x, the distance of its nearest cloud point y to the
+///    model surface's planes through x: min over x's facet normals n of |n . (x - y)| (point
+///    to plane along the model's own facets: zero when y lies on a facet through x, whatever
+///    the cloud's sampling; at an edge or a vertex the facet y lies on counts);
+///  - second term: the exact distance from each cloud point to `model_surface`.
+/// A noise-free cloud of the model's own surface then gives e = 0 at the true shape (up to
+/// cloud points on a facet not through x), which the point sets of the paper's literal
+/// formula do not: their distances measure the sampling (~half the spacing) and their
+/// minimum is not at the true shape. vertex_residual is over model_x.points, cloud_residual
+/// the exact distances.
+ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
+                                  const SurfaceDistance& model_surface, const PointTree& cloud,
+                                  double alpha);
 
 }  // namespace pliant::calibration
