@@ -6,9 +6,11 @@
 #include <filesystem>
 #include <cstdio>
 #include <iostream>
+#include <mutex>
 #include <thread>
 
 #include "commands.h"
+#include "pliant/core/animation_loops.h"
 #include "pliant/core/plugin.h"
 #include "pliant/core/scene.h"
 #include "pliant/core/snapshot.h"
@@ -104,6 +106,14 @@ std::unique_ptr<core::SnapshotWriter> MakeSnapshotWriter(const RunOptions& o,
 
 }  // namespace
 
+// MultiRateAnimationLoop's threaded fast loop writes its fields between the main thread's
+// steps: the runner holds it while it reads the scene (snapshots, state dumps).
+std::unique_lock<std::mutex> HoldFastLoop(core::Scene& scene) {
+  if (auto* loop = dynamic_cast<core::MultiRateAnimationLoop*>(&scene.loop()))
+    return loop->PauseFastLoop();
+  return {};
+}
+
 int Run(const RunOptions& o) {
   core::SnapshotOptions snapshot_options;
   auto snapshots = MakeSnapshotWriter(o, &snapshot_options);
@@ -137,10 +147,12 @@ int Run(const RunOptions& o) {
     if (snapshots && o.snapshot_every > 0 && (done + 1) % o.snapshot_every == 0) {
       char name[64];
       std::snprintf(name, sizeof(name), "step_%06lld.png", done + 1);
+      const auto hold = HoldFastLoop(*scene);
       snapshots->Write(*scene, (std::filesystem::path(o.snapshot_dir) / name).string(),
                        snapshot_options);
     }
     if (!o.dump_state.empty() && o.dump_every > 0 && (done + 1) % o.dump_every == 0) {
+      const auto hold = HoldFastLoop(*scene);
       dump.frames.push_back(core::CaptureState(*scene));
     }
     if (!step.ok) {
