@@ -34,7 +34,7 @@ struct CalibrateArgs {
   double ftol = 1e-7;
   double voxel = 0.0;
   bool no_align = false;
-  bool no_refine_alignment = false;
+  bool refine_alignment = false;
   int subdivide = 0;
   bool point_to_point = false;
   int refine = 4;
@@ -82,7 +82,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.ftol_rel = a.ftol;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
-  o.refine_alignment = !a.no_refine_alignment;
+  o.refine_alignment = a.refine_alignment;
   PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
                      a.refine, " must be in [1, 16]");
   o.refine = a.refine;
@@ -182,8 +182,9 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--subdivide", args->subdivide,
                   "Refine the recording's mesh N times (each tetrahedron into 8) before fitting: "
                   "linear tetrahedra on a coarse mesh are too stiff");
-  cmd->add_flag("--no-refine-alignment", args->no_refine_alignment,
-                "Keep the rest-frame ICP alignment (no refinement on all frames and refit)");
+  cmd->add_flag("--refine-alignment", args->refine_alignment,
+                "After the first fit, refine the alignment on all frames and refit (fixes a "
+                "rotation about a symmetry axis; can absorb model error)");
   cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
   cmd->add_flag("--quiet", args->quiet, "No progress and no summary");
   return {cmd, [args] { return RunCalibrate(*args); }};

@@ -64,7 +64,10 @@ struct CalibrationOptions {
   /// After the first fit, refine the alignment on every frame at once (the clouds against
   /// the simulated shapes at that optimum: the loaded frames' dents fix what the rest frame
   /// leaves free, e.g. a rotation about a cylinder's axis), then refit from that optimum.
-  bool refine_alignment = true;
+  /// Off by default: it recovers the rotation (2.9 -> 0.07 degrees on a synthetic cylinder)
+  /// but lets the alignment absorb model error (the CalculiX control cylinder's E went from
+  /// -4 % to -11 %), and it did not improve nu on average (docs/calibration.md).
+  bool refine_alignment = false;
   int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)
   double visibility_tolerance = 2e-3;  ///< m (renderer.h depth_tolerance)
   double hessian_step = 0.01;        ///< unit-cube step of the finite-difference Hessian
