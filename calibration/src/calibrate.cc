@@ -54,7 +54,19 @@ Cloud Transform(const Eigen::Isometry3d& t, const Cloud& c) {
 class RefinedSurface {
  public:
   RefinedSurface(const std::vector<fem::Triangle>& triangles, int refine)
-      : triangles_(triangles), k_(std::max(1, refine)) {}
+      : triangles_(triangles), k_(std::max(1, refine)) {
+    // The topology is fixed: which facets pass through each vertex and each edge.
+    for (std::size_t f = 0; f < triangles_.size(); ++f) {
+      const auto& t = triangles_[f];
+      for (int e = 0; e < 3; ++e) {
+        const int a = t[e], b = t[(e + 1) % 3];
+        const std::size_t need = static_cast<std::size_t>(std::max(a, b)) + 1;
+        if (incident_.size() < need) incident_.resize(need);
+        incident_[a].push_back(static_cast<int>(f));
+        edge_faces_[{std::min(a, b), std::max(a, b)}].push_back(static_cast<int>(f));
+      }
+    }
+  }
   std::vector<Eigen::Vector3d> Points(const std::vector<Eigen::Vector3d>& x,
                                       const std::vector<bool>& visible) const {
     return Interpolate(x, visible);
@@ -64,29 +76,20 @@ class RefinedSurface {
   SurfacePoints Surface(const std::vector<Eigen::Vector3d>& x,
                         const std::vector<bool>& visible) const {
     const std::vector<Eigen::Vector3d> face = fem::FaceNormals(x, triangles_);
-    std::vector<std::vector<int>> incident(x.size());
-    std::map<std::pair<int, int>, std::vector<int>> edge_faces;
-    for (std::size_t f = 0; f < triangles_.size(); ++f) {
-      const auto& t = triangles_[f];
-      for (int e = 0; e < 3; ++e) {
-        incident[t[e]].push_back(static_cast<int>(f));
-        edge_faces[{std::min(t[e], t[(e + 1) % 3]), std::max(t[e], t[(e + 1) % 3])}].push_back(
-            static_cast<int>(f));
-      }
-    }
     SurfacePoints out;
     auto add = [&](const Eigen::Vector3d& p, const std::vector<int>& faces) {
       out.points.push_back(p);
       for (int f : faces) out.normals.push_back(face[f]);
       out.normal_start.push_back(static_cast<int>(out.normals.size()));
     };
+    static const std::vector<int> kNone;
     for (std::size_t i = 0; i < x.size(); ++i)
-      if (visible[i]) add(x[i], incident[i]);
+      if (visible[i]) add(x[i], i < incident_.size() ? incident_[i] : kNone);
     if (k_ == 1) return out;
     const std::vector<bool> tri_visible = TrianglesVisible(visible);
     for (const auto& [a, b] : VisibleEdges(tri_visible))
       for (int i = 1; i < k_; ++i)
-        add(x[a] + (x[b] - x[a]) * (double(i) / k_), edge_faces.at({a, b}));
+        add(x[a] + (x[b] - x[a]) * (double(i) / k_), edge_faces_.at({a, b}));
     for (std::size_t f = 0; f < triangles_.size(); ++f) {
       if (!tri_visible[f]) continue;
       const auto& t = triangles_[f];
@@ -138,6 +141,8 @@ class RefinedSurface {
 
   std::vector<fem::Triangle> triangles_;
   int k_;
+  std::vector<std::vector<int>> incident_;                      // facets through each vertex
+  std::map<std::pair<int, int>, std::vector<int>> edge_faces_;  // facets along each edge
 };
 
 

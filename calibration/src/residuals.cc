@@ -73,39 +73,15 @@ bool PointTree::empty() const { return impl_->points.empty(); }
 ChamferResult ChamferError(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& visible,
                            const PointTree& cloud, double alpha) {
   PLIANT_ASSERT(x.size() == visible.size(), "positions and visibility differ in size");
-  ChamferResult r;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  r.vertex_residual.assign(x.size(), nan);
   std::vector<Eigen::Vector3d> xv;
   for (std::size_t i = 0; i < x.size(); ++i)
     if (visible[i]) xv.push_back(x[i]);
-  r.n_visible = static_cast<int>(xv.size());
-  r.n_cloud = static_cast<int>(cloud.points().size());
-  if (xv.empty() || cloud.empty()) {
-    r.error = std::numeric_limits<double>::infinity();
-    r.cloud_residual.assign(cloud.points().size(), nan);
-    return r;
-  }
-  double sx = 0;
-  for (std::size_t i = 0; i < x.size(); ++i) {
-    if (!visible[i]) continue;
-    double d2 = 0;
-    cloud.Nearest(x[i], &d2);
-    sx += d2;
-    r.vertex_residual[i] = std::sqrt(d2);
-  }
-  const PointTree vertices(std::move(xv));
-  double sy = 0;
-  r.cloud_residual.resize(cloud.points().size());
-  for (std::size_t j = 0; j < cloud.points().size(); ++j) {
-    double d2 = 0;
-    vertices.Nearest(cloud.points()[j], &d2);
-    sy += d2;
-    r.cloud_residual[j] = std::sqrt(d2);
-  }
-  r.term_x = sx / r.n_visible;
-  r.term_y = sy / r.n_cloud;
-  r.error = r.term_x + alpha * r.term_y;
+  ChamferResult r = ChamferError(xv, xv, cloud, alpha);
+  // Residuals per mesh vertex: NaN for the hidden ones.
+  std::vector<double> per_visible = std::move(r.vertex_residual);
+  r.vertex_residual.assign(x.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t i = 0, k = 0; i < x.size(); ++i)
+    if (visible[i]) r.vertex_residual[i] = per_visible[k++];
   return r;
 }
 
