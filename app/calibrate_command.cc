@@ -38,6 +38,7 @@ struct CalibrateArgs {
   int subdivide = 0;
   bool point_to_point = false;
   int refine = 4;
+  int threads = 0;
   bool no_pictures = false;
   bool quiet = false;
 };
@@ -86,6 +87,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
                      a.refine, " must be in [1, 16]");
   o.refine = a.refine;
+  PLIANT_CHECK_INPUT(a.threads >= 0 && a.threads <= 256, SourceLocation{"--threads"},
+                     "threads = ", a.threads, " must be in [0, 256] (0: one per core)");
+  o.threads = a.threads;
   o.point_to_plane = !a.point_to_point;
   const bool tty = isatty(STDERR_FILENO);
   if (!a.quiet) {
@@ -131,8 +135,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   for (const auto& f : r.frames) solved = solved && f.solver_status == "converged";
   if (!a.quiet) {
     for (const auto& w : r.warnings) std::cerr << "calibrate: warning: " << w << "\n";
-    std::printf("calibrated %s in %.1f s (%d evaluations, %.1f ms each)\n", a.recording.c_str(),
-                r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation);
+    std::printf("calibrated %s in %.1f s (%d evaluations, %.1f ms each, %d threads)\n",
+                a.recording.c_str(), r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation,
+                r.threads);
     for (const auto& p : r.parameters) {
       std::printf("  %-28s = %.6g +- %.3g%s%s\n", p.parameter.path.c_str(), p.value, p.sigma,
                   p.identifiable ? "" : "  (NOT IDENTIFIABLE: ", 
@@ -185,6 +190,9 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_flag("--refine-alignment", args->refine_alignment,
                 "After the first fit, refine the alignment on all frames and refit (fixes a "
                 "rotation about a symmetry axis; can absorb model error)");
+  cmd->add_option("--threads", args->threads,
+                  "Threads over the loaded frames (0: one per core); the result does not "
+                  "depend on it");
   cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
   cmd->add_flag("--quiet", args->quiet, "No progress and no summary");
   return {cmd, [args] { return RunCalibrate(*args); }};

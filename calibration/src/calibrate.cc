@@ -11,11 +11,14 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "pliant/calibration/visibility.h"
 #include "pliant/core/error.h"
 #include "pliant/core/field_traits.h"
+#include "pliant/fem/blas_threads.h"
 #include "pliant/fem/mesh_topology.h"
+#include "pliant/fem/thread_pool.h"
 #include "pliant/render/camera.h"
 #include "pliant/render/colormap.h"
 #include "pliant/render/image_io.h"
@@ -343,10 +346,26 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   // 3. Scenes, trees, visibility.
   std::vector<PointTree> trees;
   for (int f : loaded) trees.emplace_back(filtered[f]);
-  std::optional<VisibilityRenderer> view;
-  if (rec.camera)
-    view.emplace(*rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
-                 options.visibility_tolerance);
+  // The frames are shared among the threads; each thread renders with its own context.
+  fem::ThreadPool pool(std::min<int>(options.threads > 0
+                                         ? options.threads
+                                         : static_cast<int>(std::thread::hardware_concurrency()),
+                                     static_cast<int>(loaded.size())));
+  std::vector<std::unique_ptr<VisibilityRenderer>> views(pool.size());
+  auto make_views = [&] {
+    if (!rec.camera) return;
+    for (auto& v : views)
+      v = std::make_unique<VisibilityRenderer>(*rec.camera,
+                                               result.cloud_to_model * rec.camera->X_WC,
+                                               boundary, options.visibility_tolerance);
+  };
+  make_views();
+  // OpenBLAS (under CHOLMOD) single-threaded meanwhile: with frames in parallel its threads
+  // would spin against ours and serialise the concurrent calls, and its thread count changes
+  // the factor's round-off: so the result does not depend on options.threads.
+  const fem::BlasThreadsScope blas(1);
+  const int omp_threads = fem::OmpThreads();
+  pool.Run([](int) { fem::SetOmpThreads(1); });  // CHOLMOD's OpenMP, in every frame thread
   result.setup_seconds = Seconds(t_start);
 
   const RefinedSurface refined(boundary, options.refine);
@@ -354,57 +373,59 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   std::vector<FrameSimulation> last_sims;
   std::vector<ChamferResult> last_res;
   std::vector<std::vector<bool>> last_vis, last_loose;
+  const std::size_t nf = loaded.size();
+  std::vector<double> vis_seconds(pool.size()), error_seconds(pool.size());
+  // Per frame, on the thread that solved it: X_V, then eq. (4).
+  auto after_frame = [&](int k, const FrameSimulation& s, int t) {
+    auto t0 = std::chrono::steady_clock::now();
+    std::vector<bool> vis, loose;
+    if (views[t]) {
+      views[t]->Visible(s.positions, &vis, &loose);
+    } else {
+      vis = loose = VisibleWithoutCamera(s.positions, boundary, rec.support, 1e-3);
+    }
+    // The filter removed the cloud within plane_keep_above of the support: so does X_V.
+    if (rec.support) {
+      const Eigen::Vector3d n = rec.support->normal.normalized();
+      for (std::size_t i = 0; i < vis.size(); ++i)
+        if (vis[i] && n.dot(s.positions[i] - rec.support->point) < support_clearance)
+          vis[i] = false;
+    }
+    vis_seconds[t] += Seconds(t0);
+    t0 = std::chrono::steady_clock::now();
+    if (options.point_to_plane) {
+      // The second term's surface: every triangle with a vertex the camera may see (a
+      // silhouette triangle is partly in the cloud).
+      const SurfaceDistance surface(s.positions, boundary, TrianglesSeen(boundary, loose),
+                                    options.refine);
+      last_res[k] = SurfaceChamferError(refined.Surface(s.positions, vis), surface, trees[k],
+                                        options.alpha);
+    } else {
+      last_res[k] = ChamferError(refined.Points(s.positions, vis),
+                                 refined.Points(s.positions, loose), trees[k], options.alpha);
+    }
+    error_seconds[t] += Seconds(t0);
+    last_vis[k] = std::move(vis);
+    last_loose[k] = std::move(loose);
+  };
   auto evaluate = [&](const Eigen::VectorXd& u) {
     Eigen::VectorXd values(dim);
     for (int k = 0; k < dim; ++k) values[k] = fit[k].FromUnit(std::clamp(u[k], 0.0, 1.0));
-    auto t0 = std::chrono::steady_clock::now();
     sim.SetParameters(values);
-    last_sims = sim.Simulate();
-    result.simulation_seconds += Seconds(t0);
-    for (const auto& fs : last_sims) result.newton_iterations += fs.newton_iterations;
-    last_res.clear();
-    last_vis.clear();
-    last_loose.clear();
+    last_res.assign(nf, ChamferResult{});
+    last_vis.assign(nf, {});
+    last_loose.assign(nf, {});
+    last_sims = sim.Simulate(&pool, after_frame);
     double total = 0;
     bool ok = true;
-    for (std::size_t k = 0; k < last_sims.size(); ++k) {
-      const auto& s = last_sims[k];
-      ok = ok && s.ok;
-      t0 = std::chrono::steady_clock::now();
-      std::vector<bool> vis, loose;
-      if (view) {
-        view->Visible(s.positions, &vis, &loose);
-      } else {
-        vis = loose = VisibleWithoutCamera(s.positions, boundary, rec.support, 1e-3);
-      }
-      // The filter removed the cloud within plane_keep_above of the support: so does X_V.
-      if (rec.support) {
-        const Eigen::Vector3d n = rec.support->normal.normalized();
-        for (std::size_t i = 0; i < vis.size(); ++i)
-          if (vis[i] && n.dot(s.positions[i] - rec.support->point) < support_clearance)
-            vis[i] = false;
-      }
-      result.visibility_seconds += Seconds(t0);
-      t0 = std::chrono::steady_clock::now();
-      if (options.point_to_plane) {
-        // The second term's surface: every triangle with a vertex the camera may see (a
-        // silhouette triangle is partly in the cloud).
-        const SurfaceDistance surface(s.positions, boundary, TrianglesSeen(boundary, loose),
-                                      options.refine);
-        last_res.push_back(SurfaceChamferError(refined.Surface(s.positions, vis), surface,
-                                               trees[k], options.alpha));
-      } else {
-        last_res.push_back(ChamferError(refined.Points(s.positions, vis),
-                                        refined.Points(s.positions, loose), trees[k],
-                                        options.alpha));
-      }
-      result.error_seconds += Seconds(t0);
-      last_vis.push_back(std::move(vis));
-      last_loose.push_back(std::move(loose));
-      total += last_res.back().error;
+    for (std::size_t k = 0; k < nf; ++k) {  // in frame order: the sum does not depend on threads
+      ok = ok && last_sims[k].ok;
+      result.newton_iterations += last_sims[k].newton_iterations;
+      result.simulation_seconds += last_sims[k].seconds;
+      total += last_res[k].error;
     }
     if (!ok || !std::isfinite(total)) return kHuge;
-    return total / static_cast<double>(last_sims.size());
+    return total / static_cast<double>(nf);
   };
 
   // 4. Nelder-Mead from several starts.
@@ -443,9 +464,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     result.noise_sigma = EstimateNoise(filtered[align_frame], samples);
     trees.clear();
     for (int f : loaded) trees.emplace_back(filtered[f]);
-    if (rec.camera)
-      view.emplace(*rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
-                   options.visibility_tolerance);
+    make_views();
     NelderMeadOptions refit = options.optimizer;
     refit.centres = {result.optimizer.u};
     refit.initial_step = std::min(refit.initial_step, 0.05);
@@ -500,6 +519,12 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   result.evaluations = evaluations;
   result.seconds = Seconds(t_start);
   result.seconds_per_evaluation = Seconds(t_fit) / evaluations;
+  result.threads = pool.size();
+  if (omp_threads > 0) fem::SetOmpThreads(omp_threads, false);  // the caller's thread as it was
+  for (int t = 0; t < pool.size(); ++t) {
+    result.visibility_seconds += vis_seconds[t];
+    result.error_seconds += error_seconds[t];
+  }
 
   result.residual_count = 0;
   // Independent residuals: the visible mesh vertices (the refined points between them are
@@ -705,6 +730,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   j["seconds"] = r.seconds;
   j["setup_seconds"] = r.setup_seconds;
   j["seconds_per_evaluation"] = r.seconds_per_evaluation;
+  j["threads"] = r.threads;
   j["seconds_in_evaluations"] = {{"simulation", r.simulation_seconds},
                                  {"visibility", r.visibility_seconds},
                                  {"error", r.error_seconds}};

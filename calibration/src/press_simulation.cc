@@ -1,11 +1,15 @@
 #include "pliant/calibration/press_simulation.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <exception>
 #include <cmath>
 #include <regex>
 #include <unistd.h>
 
 #include "pliant/fem/mesh_io.h"
+#include "pliant/fem/thread_pool.h"
 
 #include "pliant/calibration/components.h"
 #include "pliant/core/field_traits.h"
@@ -291,23 +295,52 @@ void PressSimulation::SetParameters(const Eigen::VectorXd& values) {
   }
 }
 
-std::vector<FrameSimulation> PressSimulation::Simulate() {
-  std::vector<FrameSimulation> out;
-  for (auto& scene : scenes_) {
-    auto* solver = scene->Find<CalibrationSolver>("object/solver");
-    auto* dof = scene->Find<fem::MechanicalObject>("object/dof");
-    if (!solver->valid() || cold_start_) {  // from the rest shape
-      solver->SetValid();
-      dof->position.set(scene->Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
-    }
-    scene->Step();
-    FrameSimulation s;
-    s.positions = dof->position.value();
-    s.status = solver->status.value();
-    s.ok = solver->valid() && s.status == "converged";
-    s.newton_iterations = solver->newtonIterations.value();
-    out.push_back(std::move(s));
+FrameSimulation PressSimulation::SimulateFrame(int k) {
+  const auto t0 = std::chrono::steady_clock::now();
+  core::Scene& scene = *scenes_[k];
+  auto* solver = scene.Find<CalibrationSolver>("object/solver");
+  auto* dof = scene.Find<fem::MechanicalObject>("object/dof");
+  if (!solver->valid() || cold_start_) {  // from the rest shape
+    solver->SetValid();
+    dof->position.set(scene.Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
   }
+  scene.Step();
+  FrameSimulation s;
+  s.positions = dof->position.value();
+  s.status = solver->status.value();
+  s.ok = solver->valid() && s.status == "converged";
+  s.newton_iterations = solver->newtonIterations.value();
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return s;
+}
+
+std::vector<FrameSimulation> PressSimulation::Simulate(fem::ThreadPool* pool,
+                                                       const AfterFrame& after) {
+  const int n = static_cast<int>(scenes_.size());
+  std::vector<FrameSimulation> out(n);
+  // The first solve of each scene runs its symbolic analysis (METIS): kept serial.
+  const bool parallel = pool != nullptr && pool->size() > 1 && n > 1 && analysed_;
+  std::atomic<int> next{0};
+  std::vector<std::exception_ptr> errors(parallel ? pool->size() : 1);
+  auto work = [&](int t) {
+    try {
+      for (int k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
+        out[k] = SimulateFrame(k);
+        if (after) after(k, out[k], t);
+      }
+    } catch (...) {
+      errors[t] = std::current_exception();
+      next.store(n);
+    }
+  };
+  if (parallel) {
+    pool->Run(work);
+  } else {
+    work(0);
+  }
+  for (const auto& e : errors)
+    if (e) std::rethrow_exception(e);
+  analysed_ = true;
   cold_start_ = false;  // the states are now the equilibria of the current values
   return out;
 }

@@ -141,6 +141,41 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_EQ(scene->FindField("object/loader.filename")->ValueString(), rec.mesh_file.string());
 }
 
+// The frames are solved on several threads (each with its own scene and renderer) and their
+// errors summed in frame order, with OpenBLAS single-threaded throughout: the thread count
+// must not change a single bit of the result, nor the evaluation sequence.
+TEST(Calibrate, TheThreadCountDoesNotChangeTheResult) {
+  Truth truth;
+  truth.misregistration = Eigen::Translation3d(0.001, 0.0005, 0) *
+                          Eigen::AngleAxisd(0.5 * M_PI / 180, Eigen::Vector3d::UnitZ());
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "threads";
+  const Recording rec = MakeRecording(dir, truth);
+  CalibrationOptions o;
+  o.optimizer.starts = 1;
+  o.optimizer.max_evaluations = 12;
+  std::vector<CalibrationResult> r;
+  for (int threads : {1, 2, 3}) {
+    o.threads = threads;
+    r.push_back(Calibrate(rec, o));
+  }
+  EXPECT_EQ(r[0].threads, 1);
+  EXPECT_EQ(r[1].threads, 2);
+  EXPECT_EQ(r[2].threads, 2);  // no more threads than loaded frames
+  for (int k = 1; k < 3; ++k) {
+    EXPECT_EQ(r[k].evaluations, r[0].evaluations);
+    EXPECT_EQ(r[k].newton_iterations, r[0].newton_iterations);
+    EXPECT_EQ(r[k].error, r[0].error);  // bitwise
+    for (int i = 0; i < 2; ++i) EXPECT_EQ(r[k].parameters[i].value, r[0].parameters[i].value);
+    ASSERT_EQ(r[k].optimizer.trace.size(), r[0].optimizer.trace.size());
+    for (std::size_t t = 0; t < r[0].optimizer.trace.size(); ++t)
+      EXPECT_EQ(r[k].optimizer.trace[t].worst, r[0].optimizer.trace[t].worst);
+    for (std::size_t f = 0; f < r[0].frames.size(); ++f) {
+      EXPECT_EQ(r[k].frames[f].residuals.error, r[0].frames[f].residuals.error);
+      EXPECT_EQ(r[k].frames[f].visible, r[0].frames[f].visible);
+    }
+  }
+}
+
 // A noise-free `pliant synth` cylinder (the generator's own FEM, renderer and camera; no
 // misregistration): the surface form of eq. (4) has its minimum at the truth. The paper's
 // point-set form left nu at 0.280 instead of 0.300 on this kind of recording, E fixed

@@ -1,12 +1,11 @@
 #include "pliant/inverse/components.h"
 
-#include <dlfcn.h>
-
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 
 #include "pliant/core/registry.h"
+#include "pliant/fem/blas_threads.h"
 #include "pliant/fem/mesh_topology.h"
 
 namespace pliant::inverse {
@@ -14,14 +13,6 @@ namespace {
 
 double Bound(double v) { return v >= 1e30 ? kInf : (v <= -1e30 ? -kInf : v); }
 double Step(double v) { return v > 0 ? v : kInf; }
-
-// OpenBLAS's thread count, if OpenBLAS is the BLAS loaded (looked up at run time: the BLAS is
-// whatever CHOLMOD was linked with).
-void SetBlasThreads(int threads) {
-  using SetThreads = void (*)(int);
-  if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))
-    reinterpret_cast<SetThreads>(f)(threads);
-}
 
 }  // namespace
 
@@ -138,7 +129,7 @@ void InverseFemSolver::Init() {
 
 void InverseFemSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
-  if (blasThreads.value() > 0) SetBlasThreads(blasThreads.value());
+  if (blasThreads.value() > 0) fem::SetBlasThreads(blasThreads.value());
   const std::string who = Describe();
   const fem::TetMesh& mesh = topology->mesh();
   const int n = body_->num_nodes();

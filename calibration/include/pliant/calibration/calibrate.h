@@ -70,6 +70,9 @@ struct CalibrationOptions {
   bool refine_alignment = false;
   int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)
   double visibility_tolerance = 2e-3;  ///< m (renderer.h depth_tolerance)
+  /// Threads over the loaded frames (each frame's solve, visibility and error); <= 0: one per
+  /// core. The result does not depend on it.
+  int threads = 0;
   double hessian_step = 0.01;        ///< unit-cube step of the finite-difference Hessian
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
   std::function<void(int, int, double, double)> on_evaluation;  ///< see nelder_mead.h
@@ -105,7 +108,9 @@ struct CalibrationResult {
   int evaluations = 0;  ///< objective calls (starts + Hessian)
   double seconds = 0, seconds_per_evaluation = 0;
   double setup_seconds = 0;  ///< filtering, alignment, scenes
-  double simulation_seconds = 0, visibility_seconds = 0, error_seconds = 0;  ///< in evaluations
+  /// Time in the evaluations, summed over the threads (with 2 threads up to twice the wall time).
+  double simulation_seconds = 0, visibility_seconds = 0, error_seconds = 0;
+  int threads = 1;  ///< threads over the frames
   long newton_iterations = 0;  ///< over all evaluations and frames
   double noise_sigma = 0;    ///< m, from the rest frame
   IcpResult icp;

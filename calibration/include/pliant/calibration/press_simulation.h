@@ -14,6 +14,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -23,6 +24,10 @@
 #include "pliant/calibration/recording.h"
 #include "pliant/core/error.h"
 #include "pliant/core/scene.h"
+
+namespace pliant::fem {
+class ThreadPool;
+}
 
 namespace pliant::calibration {
 
@@ -70,6 +75,7 @@ struct FrameSimulation {
   std::string status;                      ///< CalibrationSolver status
   bool ok = false;
   int newton_iterations = 0;
+  double seconds = 0;  ///< wall time of the solve
 };
 
 class PressSimulation {
@@ -93,8 +99,14 @@ class PressSimulation {
   /// load), which would make the error depend on the evaluation order.
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
-  /// Steps every frame's scene to equilibrium. Never throws for physics reasons.
-  std::vector<FrameSimulation> Simulate();
+  /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
+  /// `pool`, the frames are handed out to its threads as they come free (each frame has its
+  /// own scene, so the result does not depend on the thread count). `after(k, sim, t)` runs
+  /// on the thread t that solved frame k, right after it: per-frame work that follows the
+  /// solve (visibility, residuals) runs in parallel too.
+  using AfterFrame = std::function<void(int k, const FrameSimulation& sim, int thread)>;
+  std::vector<FrameSimulation> Simulate(fem::ThreadPool* pool = nullptr,
+                                        const AfterFrame& after = {});
 
   /// The fitted fields' values in the template (clamped into their bounds).
   Eigen::VectorXd TemplateValues() const;
@@ -106,12 +118,15 @@ class PressSimulation {
  private:
   std::vector<int> frames_;
   std::vector<FitParameter> parameters_;
+  FrameSimulation SimulateFrame(int k);
+
   std::vector<std::unique_ptr<core::Scene>> scenes_;
   SupportAnchors anchors_;
   Eigen::VectorXd template_values_;
   Eigen::VectorXd last_unit_;
   double warm_start_radius_ = 0.02;
   bool cold_start_ = true;
+  bool analysed_ = false;  ///< every scene has been solved once
 };
 
 /// The template text with `path.field` attributes set to `values` (attributes added where the
