@@ -17,7 +17,7 @@
   <Node name="object">
     <MeshGmshLoader name="loader"/>
     <MechanicalObject name="dof"/>
-    <TetrahedronFEMForceField name="fem" youngModulus="10000" poissonRatio="0.3" method="svd"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="10000" poissonRatio="0.3" method="polar"/>
     <DiagonalMass name="mass" massDensity="1000"/>
     <!-- The reported point load spread over a fingertip-sized disc (radius in m; 0: a point
          load at the vertex). A scene field, so it can be fitted too. -->
