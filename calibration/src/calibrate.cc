@@ -265,6 +265,11 @@ Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
 
 CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
+  // OpenBLAS and OpenMP (under CHOLMOD and PCL's searches) serial throughout: with frames in
+  // parallel their threads would spin against ours (CHOLMOD opens a 4-thread region per
+  // supernode, FLANN one per query), and the BLAS thread count changes the factor's
+  // round-off: so the result does not depend on options.threads.
+  const fem::SerialLibrariesScope serial_libraries;
   CalibrationResult result;
   const SourceLocation manifest{(rec.dir / "recording.json").string()};
   std::vector<int> loaded;
@@ -360,12 +365,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                                                boundary, options.visibility_tolerance);
   };
   make_views();
-  // OpenBLAS (under CHOLMOD) single-threaded meanwhile: with frames in parallel its threads
-  // would spin against ours and serialise the concurrent calls, and its thread count changes
-  // the factor's round-off: so the result does not depend on options.threads.
-  const fem::BlasThreadsScope blas(1);
-  const int omp_threads = fem::OmpThreads();
-  pool.Run([](int) { fem::SetOmpThreads(1); });  // CHOLMOD's OpenMP, in every frame thread
   result.setup_seconds = Seconds(t_start);
 
   const RefinedSurface refined(boundary, options.refine);
@@ -520,7 +519,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   result.seconds = Seconds(t_start);
   result.seconds_per_evaluation = Seconds(t_fit) / evaluations;
   result.threads = pool.size();
-  if (omp_threads > 0) fem::SetOmpThreads(omp_threads, false);  // the caller's thread as it was
   for (int t = 0; t < pool.size(); ++t) {
     result.visibility_seconds += vis_seconds[t];
     result.error_seconds += error_seconds[t];

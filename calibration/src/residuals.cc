@@ -201,14 +201,19 @@ int SurfaceDistance::num_triangles() const { return static_cast<int>(impl_->corn
 double SurfaceDistance::SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3d* closest,
                                         Eigen::Vector3d* normal) const {
   PLIANT_ASSERT(!empty(), "SurfaceDistance on an empty surface");
-  double d2 = 0;
-  impl_->samples.Nearest(q, &d2);
-  const double radius = std::sqrt(d2) + impl_->reach;
+  // The nearest sample's own triangle bounds the answer: d_t <= |q - sample|. A triangle
+  // nearer than d_t has a point within d_t of q, and that point is within `reach` of one of
+  // the triangle's samples: every candidate has a sample within d_t + reach.
+  const int first = impl_->owner[impl_->samples.Nearest(q, nullptr)];
+  Eigen::Vector3d best_point = ClosestPointOnTriangle(q, impl_->corners[3 * first],
+                                                      impl_->corners[3 * first + 1],
+                                                      impl_->corners[3 * first + 2]);
+  double best = (best_point - q).squaredNorm();
+  int best_triangle = first;
+  const double radius = std::sqrt(best) + impl_->reach;
   impl_->samples.WithinRadius(q, radius * radius, &impl_->found);
   const int stamp = ++impl_->stamp;
-  double best = std::numeric_limits<double>::infinity();
-  Eigen::Vector3d best_point = q;
-  int best_triangle = -1;
+  impl_->seen[first] = stamp;
   for (const auto& [index, unused] : impl_->found) {
     const int t = impl_->owner[index];
     if (impl_->seen[t] == stamp) continue;

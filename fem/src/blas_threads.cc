@@ -3,31 +3,24 @@
 #include <dlfcn.h>
 
 namespace pliant::fem {
+namespace {
 
-int BlasThreads() {
-  using GetThreads = int (*)();
-  if (void* f = dlsym(RTLD_DEFAULT, "openblas_get_num_threads"))
-    return reinterpret_cast<GetThreads>(f)();
-  return 0;
+int CallGet(const char* name, int missing) {
+  using Get = int (*)();
+  void* f = dlsym(RTLD_DEFAULT, name);
+  return f != nullptr ? reinterpret_cast<Get>(f)() : missing;
 }
 
-void SetBlasThreads(int threads) {
-  using SetThreads = void (*)(int);
-  if (void* f = dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))
-    reinterpret_cast<SetThreads>(f)(threads);
+void CallSet(const char* name, int value) {
+  using Set = void (*)(int);
+  if (void* f = dlsym(RTLD_DEFAULT, name)) reinterpret_cast<Set>(f)(value);
 }
 
-int OmpThreads() {
-  using GetThreads = int (*)();
-  if (void* f = dlsym(RTLD_DEFAULT, "omp_get_max_threads"))
-    return reinterpret_cast<GetThreads>(f)();
-  return 0;
-}
+}  // namespace
 
-void SetOmpThreads(int threads, bool dynamic) {
-  using SetInt = void (*)(int);
-  if (void* f = dlsym(RTLD_DEFAULT, "omp_set_num_threads")) reinterpret_cast<SetInt>(f)(threads);
-  if (void* f = dlsym(RTLD_DEFAULT, "omp_set_dynamic")) reinterpret_cast<SetInt>(f)(dynamic);
-}
+int BlasThreads() { return CallGet("openblas_get_num_threads", 0); }
+void SetBlasThreads(int threads) { CallSet("openblas_set_num_threads", threads); }
+int OmpMaxActiveLevels() { return CallGet("omp_get_max_active_levels", -1); }
+void SetOmpMaxActiveLevels(int levels) { CallSet("omp_set_max_active_levels", levels); }
 
 }  // namespace pliant::fem

@@ -1,9 +1,9 @@
 // The threads of the libraries under CHOLMOD: the BLAS, when it is OpenBLAS (looked up at run
 // time: the BLAS is whichever library the system's libblas alternative points at), and OpenMP,
-// which CHOLMOD uses in its supernodal factorisation. Both spin-wait between calls, so code that
-// runs solves on several threads of its own sets them to 1 meanwhile (BlasThreadsScope for
-// OpenBLAS, which is process-wide; SetOmpThreads on each of its threads, as OpenMP's count is a
-// per-thread setting).
+// which CHOLMOD's supernodal factorisation uses with a fixed team of 4 threads for every
+// supernode (PCL's FLANN searches open a parallel region per query too). Both spin-wait
+// between calls: on a machine with few cores, code that runs its own threads (or many small
+// calls) makes the libraries serial for the duration with SerialLibrariesScope.
 #pragma once
 
 namespace pliant::fem {
@@ -13,27 +13,29 @@ int BlasThreads();
 /// Sets OpenBLAS's thread count; no effect on another BLAS.
 void SetBlasThreads(int threads);
 
-/// OpenMP's thread count for parallel regions started by the calling thread (0: no OpenMP loaded).
-int OmpThreads();
-/// Sets it for the calling thread; no effect without OpenMP. CHOLMOD's loops ask for their
-/// own team size (4) and ignore this count: `dynamic` lets OpenMP shrink those teams to the
-/// idle cores (omp_set_dynamic), so they do not spin against the caller's threads.
-void SetOmpThreads(int threads, bool dynamic = true);
+/// OpenMP's max-active-levels (process-wide; 0: every parallel region runs on one thread), or
+/// -1 when no OpenMP runtime is loaded.
+int OmpMaxActiveLevels();
+/// Sets it; no effect without OpenMP.
+void SetOmpMaxActiveLevels(int levels);
 
-/// Sets the BLAS thread count for its lifetime, then restores the previous one.
-class BlasThreadsScope {
+/// OpenBLAS on one thread and every OpenMP parallel region inactive (one thread, no team to
+/// wake) for its lifetime; then both as they were.
+class SerialLibrariesScope {
  public:
-  explicit BlasThreadsScope(int threads) : previous_(BlasThreads()) {
-    if (previous_ > 0) SetBlasThreads(threads);
+  SerialLibrariesScope() : blas_(BlasThreads()), omp_levels_(OmpMaxActiveLevels()) {
+    if (blas_ > 0) SetBlasThreads(1);
+    if (omp_levels_ >= 0) SetOmpMaxActiveLevels(0);
   }
-  ~BlasThreadsScope() {
-    if (previous_ > 0) SetBlasThreads(previous_);
+  ~SerialLibrariesScope() {
+    if (blas_ > 0) SetBlasThreads(blas_);
+    if (omp_levels_ >= 0) SetOmpMaxActiveLevels(omp_levels_);
   }
-  BlasThreadsScope(const BlasThreadsScope&) = delete;
-  BlasThreadsScope& operator=(const BlasThreadsScope&) = delete;
+  SerialLibrariesScope(const SerialLibrariesScope&) = delete;
+  SerialLibrariesScope& operator=(const SerialLibrariesScope&) = delete;
 
  private:
-  int previous_;
+  int blas_, omp_levels_;
 };
 
 }  // namespace pliant::fem
