@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "pliant/calibration/synth.h"
@@ -68,6 +69,34 @@ TEST(CalibrateCommand, WritesEveryOutput) {
   EXPECT_EQ(header,
             "start,iteration,evaluation,best,intermediate,worst,object/fem.youngModulus,"
             "object/fem.poissonRatio");
+}
+
+// The bundled template for `pliant synth` recordings is a valid --scene: it loads, its point
+// load and table stiffness reach calibrated.xml, and it fits the same as the built-in template
+// with the equivalent --set values (the same evaluations, the same E to every printed digit).
+TEST(CalibrateCommand, RunsTheBundledSynthTemplate) {
+  const std::string scene = std::string(PLIANT_SOURCE_DIR) + "/scenes/calibration/synth_press.xml";
+  const auto out = kTmp / "out-scene", ref = kTmp / "out-set";
+  std::filesystem::remove_all(out);
+  std::filesystem::remove_all(ref);
+  const CommandRun r = Pliant("calibrate " + SmallRecording().string() + " --out " +
+                              out.string() + " --starts 1 --max-evals 12 --no-pictures --scene " +
+                              scene);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const CommandRun s = Pliant("calibrate " + SmallRecording().string() + " --out " +
+                              ref.string() + " --starts 1 --max-evals 12 --no-pictures " +
+                              "--set object/spread.radius=0 --set object/table.stiffness=10000");
+  ASSERT_EQ(s.code, 0) << s.output;
+  std::ifstream a(out / "result.json"), b(ref / "result.json");
+  const auto ja = nlohmann::json::parse(a), jb = nlohmann::json::parse(b);
+  EXPECT_EQ(ja["template"].get<std::string>(), scene);
+  EXPECT_EQ(ja["evaluations"], jb["evaluations"]);
+  EXPECT_EQ(ja["parameters"][0]["value"], jb["parameters"][0]["value"]);
+  std::ifstream c(out / "calibrated.xml");
+  std::stringstream text;
+  text << c.rdbuf();
+  EXPECT_NE(text.str().find("radius=\"0\""), std::string::npos);
+  EXPECT_NE(text.str().find("stiffness=\"10000\""), std::string::npos);
 }
 
 TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
