@@ -26,12 +26,25 @@ ThreadPool::~ThreadPool() {
   for (std::thread& w : workers_) w.join();
 }
 
+void ThreadPool::SpinUntilChanged(const std::atomic<unsigned>& value, unsigned old) {
+  for (int spin = 0; value.load(std::memory_order_acquire) == old; ++spin) {
+    if (spin < kSpins) {
+      CpuRelax();
+    } else {
+      std::this_thread::yield();
+    }
+  }
+}
+
 void ThreadPool::Dispatch(Call call, void* fn) {
   call_ = call;
   fn_ = fn;
   pending_.store(size_ - 1, std::memory_order_relaxed);
-  generation_.fetch_add(1, std::memory_order_release);
-  generation_.notify_all();
+  // seq_cst increment, then the sleepers load; a worker increments sleepers_ before it checks
+  // generation_ again and waits: one of the two sees the other, so no wake-up is lost, and
+  // the futex call is made only when a worker sleeps (not between back-to-back loops).
+  generation_.fetch_add(1, std::memory_order_seq_cst);
+  if (sleepers_.load(std::memory_order_seq_cst) > 0) generation_.notify_all();
   call(fn, 0);
   for (int spin = 0; pending_.load(std::memory_order_acquire) != 0; ++spin) {
     if (spin < kSpins) {
@@ -43,7 +56,10 @@ void ThreadPool::Dispatch(Call call, void* fn) {
 }
 
 void ThreadPool::Worker(int t) {
-  unsigned seen = generation_.load(std::memory_order_acquire);
+  // The generation at construction (no Run yet), not a fresh load: a worker that starts late
+  // would otherwise take the first Run's generation as already seen and never run it, and the
+  // caller would wait for it forever (seen under load).
+  unsigned seen = 0;
   for (;;) {
     unsigned now = generation_.load(std::memory_order_acquire);
     for (int spin = 0; now == seen && spin < kSpins; ++spin) {
@@ -51,7 +67,9 @@ void ThreadPool::Worker(int t) {
       now = generation_.load(std::memory_order_acquire);
     }
     if (now == seen) {
-      generation_.wait(seen, std::memory_order_acquire);
+      sleepers_.fetch_add(1, std::memory_order_seq_cst);
+      if (generation_.load(std::memory_order_seq_cst) == seen) generation_.wait(seen);
+      sleepers_.fetch_sub(1, std::memory_order_seq_cst);
       continue;
     }
     seen = now;

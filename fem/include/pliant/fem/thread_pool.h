@@ -4,7 +4,9 @@
 // have finished (a fork-join). Workers spin briefly on a generation counter, then sleep on it
 // (std::atomic wait/notify), so a fork-join costs ~1 us when the loops follow each other and no
 // CPU when idle. Work is split by the caller in a fixed way per t, so results are deterministic
-// for a given thread count. size() == 1 runs fn(0) inline (no thread is started).
+// for a given thread count. size() == 1 runs fn(0) inline (no thread is started). Inside one
+// Run, Sync() is a barrier of the size() threads: a multi-phase loop (e.g. a CG iteration's
+// product, reductions and updates) takes one fork-join instead of one per phase.
 #pragma once
 
 #include <atomic>
@@ -33,6 +35,19 @@ class ThreadPool {
     Dispatch(call, const_cast<void*>(static_cast<const void*>(&fn)));
   }
 
+  /// Barrier of all size() threads, called by each inside the same Run (every thread the same
+  /// number of times). Spins, then yields. Writes before it are visible after it.
+  void Sync() {
+    if (size_ == 1) return;
+    const unsigned phase = sync_phase_.load(std::memory_order_acquire);
+    if (sync_count_.fetch_add(1, std::memory_order_acq_rel) == size_ - 1) {
+      sync_count_.store(0, std::memory_order_relaxed);
+      sync_phase_.store(phase + 1, std::memory_order_release);
+      return;
+    }
+    SpinUntilChanged(sync_phase_, phase);
+  }
+
   /// Splits [0, n) into size() contiguous ranges; range t is [Begin(n, t), Begin(n, t + 1)).
   int Begin(int n, int t) const { return static_cast<int>(static_cast<long>(n) * t / size_); }
 
@@ -40,14 +55,19 @@ class ThreadPool {
   using Call = void (*)(void*, int);
   void Dispatch(Call call, void* fn);
   void Worker(int t);
+  static void SpinUntilChanged(const std::atomic<unsigned>& value, unsigned old);
 
   int size_ = 1;
   std::vector<std::thread> workers_;
   Call call_ = nullptr;
   void* fn_ = nullptr;
-  std::atomic<unsigned> generation_{0};
-  std::atomic<int> pending_{0};
+  // Each on its own cache line: the workers spin on generation_ and sync_phase_.
+  alignas(64) std::atomic<unsigned> generation_{0};
+  alignas(64) std::atomic<int> pending_{0};
+  std::atomic<int> sleepers_{0};  // workers in generation_.wait: Dispatch notifies only then
   std::atomic<bool> stop_{false};
+  alignas(64) std::atomic<int> sync_count_{0};
+  alignas(64) std::atomic<unsigned> sync_phase_{0};
 };
 
 }  // namespace pliant::fem
