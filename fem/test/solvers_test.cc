@@ -11,6 +11,7 @@
 #include "pliant/fem/linear_solvers.h"
 #include "pliant/fem/mass.h"
 #include "pliant/fem/regular_grid.h"
+#include "pliant/fem/sofa_scenes.h"
 #include "pliant/fem/soft_body.h"
 #include "pliant/fem/static_newton.h"
 
@@ -204,6 +205,46 @@ TEST(ImplicitEuler, DampedMotionSettlesOnStaticEquilibrium) {
         << FemMethodName(method);
     EXPECT_LT(dynamic.v.lpNorm<Eigen::Infinity>(), 1e-5 * tip);
   }
+}
+
+// Every thread count must give the serial result bit for bit (each sum formed in the serial
+// order), on the cantilever (the benchmark's scene), with and without Jacobi, and on a mesh
+// whose long axis is not the node numbering's slowest one.
+TEST(ImplicitEuler, ThreadCountsGiveTheSerialStateExactly) {
+  auto run = [](bool jacobi, int threads, int steps) {
+    SofaScene scene = MakeSofaCantilever(FemMethod::kLarge);
+    scene.euler.jacobi = jacobi;
+    scene.euler.num_threads = threads;
+    ImplicitEulerSolver solver(*scene.body, scene.euler);
+    SoftBodyState state = scene.body->RestState();
+    for (int step = 0; step < steps; ++step) solver.Step(state);
+    return std::make_pair(state, scene.body->potential_energy());
+  };
+  for (bool jacobi : {false, true}) {
+    const auto [serial, serial_energy] = run(jacobi, 1, 20);
+    for (int threads : {2, 3}) {
+      const auto [state, energy] = run(jacobi, threads, 20);
+      EXPECT_TRUE(state.x == serial.x) << threads << " threads, jacobi " << jacobi << ": max |dx| "
+                                       << (state.x - serial.x).lpNorm<Eigen::Infinity>();
+      EXPECT_TRUE(state.v == serial.v) << threads << " threads, jacobi " << jacobi;
+      EXPECT_EQ(energy, serial_energy) << threads << " threads";
+    }
+  }
+  // A beam along x (the fastest node index): the element partition must still be exact.
+  const TetMesh mesh = MakeRegularGridTetMesh({17, 4, 5}, {0, 0, 0}, {8, 1.5, 2});
+  auto beam = [&](int threads) {
+    SoftBody body(mesh, Material(FemMethod::kLarge), LumpedMassFromDensity(mesh, 100));
+    body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 3)));
+    body.SetGravity(Vec3(0, 0, -9.81));
+    ImplicitEulerOptions options;
+    options.num_threads = threads;
+    ImplicitEulerSolver euler(body, options);
+    SoftBodyState state = body.RestState();
+    for (int step = 0; step < 30; ++step) euler.Step(state);
+    return state.x;
+  };
+  const Eigen::VectorXd serial = beam(1);
+  for (int threads : {2, 3}) EXPECT_TRUE(beam(threads) == serial) << threads << " threads";
 }
 
 TEST(ImplicitEuler, RejectsBadOptions) {
