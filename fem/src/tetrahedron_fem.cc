@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -648,7 +649,7 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
   const double* xp = x.data();
   double* fp = f.data();
   double* energy = schedule.energy.data();
-  // Each thread runs its element range in order. A node (block) touched by one range only
+  // Each thread runs its elements in ascending order. A node (block) touched by one thread only
   // receives its sums in the serial order; the shared ones are buffered and added below in
   // element order, so the result is the serial one exactly.
   auto element = [&](int e, auto& sink, double& term) {
@@ -662,7 +663,8 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
   };
   pool.Run([&](int t) {
     int inverted_count = 0;
-    for (int e = schedule.range[t]; e < schedule.range[t + 1]; ++e) {
+    for (int i = schedule.range[t]; i < schedule.range[t + 1]; ++i) {
+      const int e = schedule.elements[i];
       const int split = schedule.split_index[e];
       const int* nodes = elements_[e].nodes.data();
       const ElementScatter* scatter = kStiffness ? slots + e : nullptr;
@@ -685,61 +687,141 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
       data.inverted[e] = inverted;
     }
     schedule.inverted[t] = inverted_count;
-  });
-  for (size_t i = 0; i < schedule.split.size(); ++i) {
-    const int e = schedule.split[i];
-    const TetElement& el = elements_[e];
-    const unsigned shared = schedule.shared[i];
-    const double* buf = schedule.buffer.data() + kSplitBuffer * i;
-    if (shared & 1u) Vec3Map(fp + 3 * el.nodes[0]) -= ConstVec3Map(buf);
-    for (int a = 1; a < 4; ++a)
-      if (shared >> a & 1u) Vec3Map(fp + 3 * el.nodes[a]) += ConstVec3Map(buf + 3 * a);
-    if constexpr (kStiffness) {
-      for (int k = 0; k < 10; ++k) {
-        if (!(shared >> (4 + k) & 1u)) continue;
-        double* b = matrix->block(slots[e].slot[k]);
-        for (int q = 0; q < 9; ++q) b[q] += buf[12 + 9 * k + q];
+    pool.Sync();
+    // The buffered terms, in element order, in the same fork-join: thread 0 the forces (and the
+    // energy sum), thread 1 the blocks (other data: the two run side by side).
+    if (t == 0) {
+      for (size_t i = 0; i < schedule.split.size(); ++i) {
+        const int* nodes = elements_[schedule.split[i]].nodes.data();
+        const unsigned shared = schedule.shared[i];
+        const double* buf = schedule.buffer.data() + kSplitBuffer * i;
+        if (shared & 1u) Vec3Map(fp + 3 * nodes[0]) -= ConstVec3Map(buf);
+        for (int a = 1; a < 4; ++a)
+          if (shared >> a & 1u) Vec3Map(fp + 3 * nodes[a]) += ConstVec3Map(buf + 3 * a);
+      }
+      double total = 0;
+      int num_inverted = 0;
+      for (int e = 0; e < num_elements(); ++e) total += energy[e];
+      for (int u = 0; u < pool.size(); ++u) num_inverted += schedule.inverted[u];
+      data.num_inverted = num_inverted;
+      data.energy = total;
+    } else if (t == 1 && kStiffness) {
+      for (size_t i = 0; i < schedule.split.size(); ++i) {
+        const unsigned shared = schedule.shared[i];
+        if (!(shared >> 4)) continue;
+        const double* buf = schedule.buffer.data() + kSplitBuffer * i + 12;
+        const ElementScatter& scatter = slots[schedule.split[i]];
+        for (int k = 0; k < 10; ++k) {
+          if (!(shared >> (4 + k) & 1u)) continue;
+          double* blk = matrix->block(scatter.slot[k]);
+          for (int q = 0; q < 9; ++q) blk[q] += buf[9 * k + q];
+        }
       }
     }
-  }
-  double total = 0;
-  int num_inverted = 0;
-  for (int e = 0; e < num_elements(); ++e) total += energy[e];
-  for (int t = 0; t < pool.size(); ++t) num_inverted += schedule.inverted[t];
-  data.num_inverted = num_inverted;
-  data.energy = total;
+  });
 }
+
+namespace {
+// The cut near `target` (within `window`) of the element sequence `order` that the fewest
+// nodes straddle (touched by elements on both sides); ties go to the cut nearest the target.
+int BestCut(const std::vector<int>& straddle_diff, int target, int window, int lo, int hi) {
+  int best = std::clamp(target, lo, hi), best_count = std::numeric_limits<int>::max();
+  int count = 0;
+  for (int c = 0; c <= hi; ++c) {
+    count += straddle_diff[c];
+    if (c < lo || c < target - window || c > target + window) continue;
+    if (count < best_count ||
+        (count == best_count && std::abs(c - target) < std::abs(best - target))) {
+      best = c;
+      best_count = count;
+    }
+  }
+  return best;
+}
+}  // namespace
 
 ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads) const {
   PLIANT_ASSERT(num_threads >= 1);
-  ElementSchedule s;
   const int ne = num_elements();
-  s.range.resize(num_threads + 1);
-  for (int t = 0; t <= num_threads; ++t)
-    s.range[t] = static_cast<int>(static_cast<long>(ne) * t / num_threads);
-  // Owner of each node: the only range touching it, or -2 when shared.
-  std::vector<int> owner(num_nodes_, -1);
-  for (int t = 0; t < num_threads; ++t)
-    for (int e = s.range[t]; e < s.range[t + 1]; ++e)
-      for (int n : elements_[e].nodes) owner[n] = (owner[n] == -1 || owner[n] == t) ? t : -2;
-  s.split_index.assign(ne, -1);
-  for (int e = 0; e < ne; ++e) {
-    unsigned shared = 0;
-    for (int a = 0; a < 4; ++a)
-      if (owner[elements_[e].nodes[a]] == -2) shared |= 1u << a;
-    if (shared == 0) continue;
-    const std::array<unsigned char, 4> order = SortedOrder(elements_[e].nodes);
-    for (int k = 0; k < 10; ++k)
-      if ((shared >> order[kPairI[k]] & 1u) && (shared >> order[kPairJ[k]] & 1u))
-        shared |= 1u << (4 + k);
-    s.split_index[e] = static_cast<int>(s.split.size());
-    s.split.push_back(e);
-    s.shared.push_back(shared);
+  // Candidate element sequences: the element order itself, and the elements sorted by their
+  // rest centroid along x, y or z (slabs). Each is cut into num_threads parts near equal sizes
+  // where few nodes straddle the cut; the one with the fewest split elements is kept (on the
+  // cantilever, slabs across the long axis: 8 % of the elements split instead of 30 %).
+  auto partition = [&](const std::vector<int>& order) {
+    std::vector<int> first(num_nodes_, ne), last(num_nodes_, -1);
+    for (int i = 0; i < ne; ++i)
+      for (int n : elements_[order[i]].nodes) {
+        first[n] = std::min(first[n], i);
+        last[n] = std::max(last[n], i);
+      }
+    // Node n straddles the cuts c in (first[n], last[n]].
+    std::vector<int> diff(ne + 2, 0);
+    for (int n = 0; n < num_nodes_; ++n)
+      if (last[n] > first[n]) {
+        ++diff[first[n] + 1];
+        --diff[last[n] + 1];
+      }
+    std::vector<int> cut(num_threads + 1, 0);
+    cut[num_threads] = ne;
+    const int window = std::max(1, ne / (25 * num_threads));  // +-4 % of a part
+    for (int t = 1; t < num_threads; ++t)
+      cut[t] = BestCut(diff, static_cast<int>(static_cast<long>(ne) * t / num_threads), window,
+                       cut[t - 1], ne);
+    ElementSchedule s;
+    s.range = cut;
+    s.elements = order;
+    for (int t = 0; t < num_threads; ++t)
+      std::sort(s.elements.begin() + cut[t], s.elements.begin() + cut[t + 1]);
+    return s;
+  };
+  auto count_split = [&](ElementSchedule& s) {
+    // Owner of each node: the only thread touching it, or -2 when shared.
+    std::vector<int> owner(num_nodes_, -1);
+    for (int t = 0; t < num_threads; ++t)
+      for (int i = s.range[t]; i < s.range[t + 1]; ++i)
+        for (int n : elements_[s.elements[i]].nodes)
+          owner[n] = (owner[n] == -1 || owner[n] == t) ? t : -2;
+    s.split_index.assign(ne, -1);
+    s.split.clear();
+    s.shared.clear();
+    for (int e = 0; e < ne; ++e) {
+      unsigned shared = 0;
+      for (int a = 0; a < 4; ++a)
+        if (owner[elements_[e].nodes[a]] == -2) shared |= 1u << a;
+      if (shared == 0) continue;
+      const std::array<unsigned char, 4> order = SortedOrder(elements_[e].nodes);
+      for (int k = 0; k < 10; ++k)
+        if ((shared >> order[kPairI[k]] & 1u) && (shared >> order[kPairJ[k]] & 1u))
+          shared |= 1u << (4 + k);
+      s.split_index[e] = static_cast<int>(s.split.size());
+      s.split.push_back(e);
+      s.shared.push_back(shared);
+    }
+    return s.split.size();
+  };
+  std::vector<int> order(ne);
+  for (int e = 0; e < ne; ++e) order[e] = e;
+  ElementSchedule best = partition(order);
+  size_t best_split = count_split(best);
+  for (int axis = 0; axis < 3 && num_threads > 1; ++axis) {
+    std::vector<double> key(ne);
+    for (int e = 0; e < ne; ++e) {
+      double sum = 0;
+      for (int n : elements_[e].nodes) sum += rest_[3 * n + axis];
+      key[e] = sum;
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
+    ElementSchedule s = partition(order);
+    const size_t split = count_split(s);
+    if (split < best_split) {
+      best = std::move(s);
+      best_split = split;
+    }
   }
-  s.buffer.assign(kSplitBuffer * s.split.size(), 0.0);
-  s.energy.assign(ne, 0.0);
-  s.inverted.assign(num_threads, 0);
-  return s;
+  best.buffer.assign(kSplitBuffer * best.split.size(), 0.0);
+  best.energy.assign(ne, 0.0);
+  best.inverted.assign(num_threads, 0);
+  return best;
 }
 
 void TetrahedronFem::AddForce(const Eigen::VectorXd& x, TetFemData& data,

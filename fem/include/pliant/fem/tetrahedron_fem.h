@@ -87,14 +87,18 @@ struct TetFemData {
   double energy = 0;  ///< sum V (mu eps:eps + lambda/2 tr(eps)^2) at the last AddForce (J)
 };
 
-/// How a pool's threads share the element pass: thread t runs elements [range[t], range[t+1])
-/// in order. Nodes touched by one range only (and blocks with such a node) are written
-/// directly; the contributions of the `split` elements to nodes touched by several ranges (and
-/// to blocks between two such nodes) are buffered and added afterwards in element order. Every
-/// sum is then formed in the serial order: the result equals the one-thread result exactly.
-/// Also the workspace of the pass (buffers), so one schedule serves one pass at a time.
+/// How a pool's threads share the element pass: thread t runs the elements
+/// elements[range[t]] .. elements[range[t+1] - 1], ascending. The threads' sets are slabs of
+/// the mesh (cut where few nodes are shared), so few elements touch a node that another
+/// thread's elements touch too. Nodes touched by one thread only (and blocks with such a node)
+/// are written directly; the contributions of the `split` elements to nodes touched by several
+/// threads (and to blocks between two such nodes) are buffered and added afterwards in element
+/// order. Every sum is then formed in the serial order: the result equals the one-thread
+/// result exactly. Also the workspace of the pass (buffers), so one schedule serves one pass at
+/// a time.
 struct ElementSchedule {
-  std::vector<int> range;        ///< num_threads + 1 element offsets
+  std::vector<int> elements;     ///< #T: thread 0's elements, then thread 1's, ...
+  std::vector<int> range;        ///< num_threads + 1 offsets into elements
   std::vector<int> split_index;  ///< #T: index into split, or -1
   std::vector<int> split;        ///< elements touching a shared node, ascending
   std::vector<unsigned> shared;  ///< per split element: bit a node a, bit 4 + k block pair k
