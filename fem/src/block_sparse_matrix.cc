@@ -306,36 +306,47 @@ void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y,
   PLIANT_ASSERT(x.size() == rows() && y.size() == rows() && x.data() != y.data());
   const double* xv = x.data();
   double* yv = y.data();
+  pool->Run([&](int t) { MultiplyPart(t, xv, yv); });
+}
+
+void BlockSparseMatrix::MultiplyPart(int t, const double* xv, double* yv, double* dot) const {
   const double* v = values_.data();
   // Thread t owns y over its block rows. Every entry receives the same terms in the same order
   // as in the serial loop (transposed products of the rows above, ascending, then its own row),
   // so the result is the serial one exactly; the transposed products of rows above its range
   // are recomputed by the thread (a band of rows, a few percent of the work).
-  pool->Run([&](int t) {
-    const int lo = row_split_[t], hi = row_split_[t + 1];
-    std::fill(yv + 3 * lo, yv + 3 * hi, 0.0);
-    for (int p = prefix_start_[t]; p < prefix_start_[t + 1]; ++p) {
-      const int i = prefix_row_[p];
-      const RowVector xr(xv + 3 * i);
-      for (int k = prefix_k_[2 * p]; k < prefix_k_[2 * p + 1]; ++k)
-        TransposedProduct(v + 9 * static_cast<size_t>(k), xr, yv + 3 * col_[k]);
+  const int lo = row_split_[t], hi = row_split_[t + 1];
+  std::fill(yv + 3 * lo, yv + 3 * hi, 0.0);
+  for (int p = prefix_start_[t]; p < prefix_start_[t + 1]; ++p) {
+    const int i = prefix_row_[p];
+    const RowVector xr(xv + 3 * i);
+    for (int k = prefix_k_[2 * p]; k < prefix_k_[2 * p + 1]; ++k)
+      TransposedProduct(v + 9 * static_cast<size_t>(k), xr, yv + 3 * col_[k]);
+  }
+  double s0 = 0, s1 = 0, s2 = 0;
+  if (dot) s0 = dot[0], s1 = dot[1], s2 = dot[2];
+  for (int i = lo; i < hi; ++i) {
+    const double* xi = xv + 3 * i;
+    const RowVector xr(xi);
+    RowSum sum;
+    BlockProduct<false>(v + 9 * static_cast<size_t>(row_start_[i]), xi, xr, sum, nullptr);
+    const int split = split_k_[i], end = row_start_[i + 1];
+    int k = row_start_[i] + 1;
+    for (; k < split; ++k) {
+      const int j = col_[k];
+      BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
     }
-    for (int i = lo; i < hi; ++i) {
-      const double* xi = xv + 3 * i;
-      const RowVector xr(xi);
-      RowSum sum;
-      BlockProduct<false>(v + 9 * static_cast<size_t>(row_start_[i]), xi, xr, sum, nullptr);
-      const int split = split_k_[i], end = row_start_[i + 1];
-      int k = row_start_[i] + 1;
-      for (; k < split; ++k) {
-        const int j = col_[k];
-        BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
-      }
-      for (; k < end; ++k)  // columns of later threads: their transposed terms are theirs
-        BlockProduct<false>(v + 9 * static_cast<size_t>(k), xv + 3 * col_[k], xr, sum, nullptr);
-      sum.AddTo(yv + 3 * i);
+    for (; k < end; ++k)  // columns of later threads: their transposed terms are theirs
+      BlockProduct<false>(v + 9 * static_cast<size_t>(k), xv + 3 * col_[k], xr, sum, nullptr);
+    double* yi = yv + 3 * i;
+    sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
+    if (dot) {
+      s0 += xi[0] * yi[0];
+      s1 += xi[1] * yi[1];
+      s2 += xi[2] * yi[2];
     }
-  });
+  }
+  if (dot) dot[0] = s0, dot[1] = s1, dot[2] = s2;
 }
 
 void BlockSparseMatrix::ApplyFixedDofs(std::span<const int> dofs) {

@@ -107,13 +107,123 @@ CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const
       out = inv_diag_.cwiseProduct(in);
     };
   }
-  if (pool != nullptr && pool->size() > 1) return Solve(op, pre, b, x, options);
+  if (pool != nullptr && pool->size() > 1 && a.num_planned_threads() == pool->size())
+    return SolveThreaded(a, jacobi, b, x, options, *pool);
   // Serial: the direction update, the product and p . q in one pass over the matrix (the same
   // sums as the separate steps above, so one and several threads agree exactly).
   auto direction = [&](const Eigen::VectorXd& z, double beta) {
     return a.UpdateMultiplyDot(z, beta, p_, q_);
   };
   return Run(direction, op, pre, b, x, options);
+}
+
+// The iterations of Run with UpdateMultiplyDot, on the pool's threads in one fork-join: thread t
+// updates p, x, r (and z) over its block rows and computes its rows of A p (MultiplyPart). The
+// dot products are the serial ones exactly: thread 0 sums its rows, then (after a barrier) the
+// other threads' rows in order. Five barriers per iteration instead of a fork-join per product
+// with the vector updates serial.
+CgResult ConjugateGradient::SolveThreaded(const BlockSparseMatrix& a, bool jacobi,
+                                          const Eigen::VectorXd& b, Eigen::VectorXd& x,
+                                          const CgOptions& options, ThreadPool& pool) {
+  const Eigen::Index n = b.size();
+  PLIANT_ASSERT(x.size() == n);
+  r_.resize(n);
+  p_.resize(n);
+  q_.resize(n);
+  if (jacobi) z_.resize(n);
+  CgResult result;
+  const double norm_b = b.norm();
+  if (norm_b == 0) {
+    x.setZero();
+    result.converged = true;
+    return result;
+  }
+  if (x.isZero(0)) {
+    r_ = b;
+  } else {
+    a.Multiply(x, q_, &pool);
+    r_ = b - q_;
+  }
+  if (jacobi) z_ = inv_diag_.cwiseProduct(r_);
+  // Shared between the threads; written by thread 0 before a barrier, read after it.
+  double rr = r_.squaredNorm();
+  const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
+  double rho = 0, beta = 0, alpha = 0;
+  bool stop = rr <= tol2;
+  if (!stop) rho = jacobi ? r_.dot(z_) : rr;
+  double* __restrict xp = x.data();
+  double* __restrict rp = r_.data();
+  double* __restrict pp = p_.data();
+  double* __restrict qp = q_.data();
+  double* __restrict zp = jacobi ? z_.data() : r_.data();
+  const double* __restrict dp = inv_diag_.data();
+  const int n_rows = a.num_block_rows();
+  pool.Run([&](int t) {
+    const Eigen::Index lo = 3 * static_cast<Eigen::Index>(a.thread_row_begin(t));
+    const Eigen::Index hi = 3 * static_cast<Eigen::Index>(a.thread_row_begin(t + 1));
+    const Eigen::Index mid = 3 * static_cast<Eigen::Index>(a.thread_row_begin(1));
+    const Eigen::Index end = 3 * static_cast<Eigen::Index>(n_rows);
+    for (int it = 0; it < options.max_iterations && !stop; ++it) {
+      // p = z + beta p (p = z on the first iteration), own rows.
+      if (beta == 0) {
+        for (Eigen::Index k = lo; k < hi; ++k) pp[k] = zp[k];
+      } else {
+        for (Eigen::Index k = lo; k < hi; ++k) pp[k] = zp[k] + beta * pp[k];
+      }
+      pool.Sync();  // p complete: the products read p beyond the own rows
+      double dot[3] = {0, 0, 0};
+      a.MultiplyPart(t, pp, qp, t == 0 ? dot : nullptr);
+      pool.Sync();  // q complete
+      if (t == 0) {
+        double s0 = dot[0], s1 = dot[1], s2 = dot[2];
+        for (Eigen::Index k = mid; k < end; k += 3) {
+          s0 += pp[k] * qp[k];
+          s1 += pp[k + 1] * qp[k + 1];
+          s2 += pp[k + 2] * qp[k + 2];
+        }
+        const double den = (s0 + s1) + s2;
+        if (!(den > options.threshold)) {
+          stop = true;
+        } else {
+          alpha = rho / den;
+        }
+      }
+      pool.Sync();  // alpha (or stop)
+      if (stop) break;
+      double r0 = 0, r1 = 0, r2 = 0;
+      for (Eigen::Index k = lo; k < hi; k += 3) {
+        for (int c = 0; c < 3; ++c) {
+          xp[k + c] += alpha * pp[k + c];
+          rp[k + c] -= alpha * qp[k + c];
+        }
+        r0 += rp[k] * rp[k];
+        r1 += rp[k + 1] * rp[k + 1];
+        r2 += rp[k + 2] * rp[k + 2];
+      }
+      if (jacobi)
+        for (Eigen::Index k = lo; k < hi; ++k) zp[k] = dp[k] * rp[k];
+      pool.Sync();  // r (and z) complete
+      if (t == 0) {
+        for (Eigen::Index k = mid; k < end; k += 3) {
+          r0 += rp[k] * rp[k];
+          r1 += rp[k + 1] * rp[k + 1];
+          r2 += rp[k + 2] * rp[k + 2];
+        }
+        rr = (r0 + r1) + r2;
+        result.iterations = it + 1;
+        stop = rr <= tol2;
+        if (!stop) {
+          const double rho_new = jacobi ? r_.dot(z_) : rr;
+          beta = rho_new / rho;
+          rho = rho_new;
+        }
+      }
+      pool.Sync();  // rr, beta, rho (or stop)
+    }
+  });
+  result.relative_residual = std::sqrt(rr) / norm_b;
+  result.converged = rr <= tol2;
+  return result;
 }
 
 // ---------------------------------------------------------------------------------------------

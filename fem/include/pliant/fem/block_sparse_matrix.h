@@ -65,6 +65,13 @@ class BlockSparseMatrix {
   /// y = A x on the pool's threads, equal to the serial product exactly (serial when pool is
   /// null, has one thread, or PlanThreads was not called for its size).
   void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y, ThreadPool* pool) const;
+  /// Thread t's share of that product (after PlanThreads): y over block rows
+  /// [thread_row_begin(t), thread_row_begin(t + 1)), reading x of its rows and of the rows its
+  /// rows couple to. When dot is given, adds x_i . y_i of those rows to dot[0..2] per component
+  /// in row order (UpdateMultiplyDot's sums, started where the previous thread's end).
+  void MultiplyPart(int t, const double* x, double* y, double* dot = nullptr) const;
+  int thread_row_begin(int t) const { return row_split_[t]; }
+  int num_planned_threads() const { return static_cast<int>(row_split_.size()) - 1; }
   /// Replaces the rows and columns of the given scalar dofs (3 node + axis) by those of the
   /// identity: the projection of a fixed (Dirichlet) constraint, P A P + (I - P).
   void ApplyFixedDofs(std::span<const int> dofs);

@@ -49,6 +49,9 @@ class ConjugateGradient {
   template <class Direction>
   CgResult Run(Direction&& direction, const Operator& a, const Operator& preconditioner,
                const Eigen::VectorXd& b, Eigen::VectorXd& x, const CgOptions& options);
+  // Solve(a, jacobi, ...) on a pool: the whole iteration loop in one fork-join.
+  CgResult SolveThreaded(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
+                         Eigen::VectorXd& x, const CgOptions& options, ThreadPool& pool);
   Eigen::VectorXd r_, z_, p_, q_, inv_diag_;
 };
 
