@@ -101,16 +101,9 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
   }
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
-  if (schedule_.num_threads() != pool->size())
-    schedule_ = fem_.MakeElementSchedule(pool->size());  // once per pool size (allocates)
-  double* fv = f.data();
-  double* av = a.values().data();
-  const int nf = static_cast<int>(f.size()), na = static_cast<int>(a.values().size());
-  pool->Run([&](int t) {
-    std::fill(fv + pool->Begin(nf, t), fv + pool->Begin(nf, t + 1), 0.0);
-    std::fill(av + pool->Begin(na, t), av + pool->Begin(na, t + 1), 0.0);
-  });
-  fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a, pool, &schedule_);
+  if (schedule_.num_threads() != pool->size())  // once per pool size (allocates)
+    schedule_ = fem_.MakeElementSchedule(pool->size(), slots_, a.num_blocks());
+  fem_.SetForceAndStiffness(x, data_, f, k_factor, slots_, a, pool, &schedule_);
   AddNodalForces(x, f);
   AddContactStiffness(k_factor, a);
 }

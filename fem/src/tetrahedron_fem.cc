@@ -661,7 +661,17 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
                                             data.stretch[e], scale, sink, term);
     return inverted;
   };
+  double* values = kStiffness ? matrix->values().data() : nullptr;
+  // Zeroes the runs [first, last) of list (pairs of offsets into data, scaled by width).
+  auto zero = [](const std::vector<int>& runs, const std::vector<int>& start, int which,
+                 double* data, size_t width) {
+    for (int r = start[which]; r < start[which + 1]; r += 2)
+      std::fill(data + width * runs[r], data + width * runs[r + 1], 0.0);
+  };
+  const int num_threads = pool.size();
   pool.Run([&](int t) {
+    zero(schedule.dof_runs, schedule.dof_start, t, fp, 1);
+    if constexpr (kStiffness) zero(schedule.block_runs, schedule.block_start, t, values, 9);
     int inverted_count = 0;
     for (int i = schedule.range[t]; i < schedule.range[t + 1]; ++i) {
       const int e = schedule.elements[i];
@@ -691,6 +701,7 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
     // The buffered terms, in element order, in the same fork-join: thread 0 the forces (and the
     // energy sum), thread 1 the blocks (other data: the two run side by side).
     if (t == 0) {
+      zero(schedule.dof_runs, schedule.dof_start, num_threads, fp, 1);
       for (size_t i = 0; i < schedule.split.size(); ++i) {
         const int* nodes = elements_[schedule.split[i]].nodes.data();
         const unsigned shared = schedule.shared[i];
@@ -706,6 +717,7 @@ void TetrahedronFem::ForceLoopParallel(const Eigen::VectorXd& x, TetFemData& dat
       data.num_inverted = num_inverted;
       data.energy = total;
     } else if (t == 1 && kStiffness) {
+      zero(schedule.block_runs, schedule.block_start, num_threads, values, 9);
       for (size_t i = 0; i < schedule.split.size(); ++i) {
         const unsigned shared = schedule.shared[i];
         if (!(shared >> 4)) continue;
@@ -740,8 +752,10 @@ int BestCut(const std::vector<int>& straddle_diff, int target, int window, int l
 }
 }  // namespace
 
-ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads) const {
-  PLIANT_ASSERT(num_threads >= 1);
+ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads,
+                                                    std::span<const ElementScatter> slots,
+                                                    int num_blocks) const {
+  PLIANT_ASSERT(num_threads >= 1 && slots.size() == elements_.size());
   const int ne = num_elements();
   // Candidate element sequences: the element order itself, and the elements sorted by their
   // rest centroid along x, y or z (slabs). Each is cut into num_threads parts near equal sizes
@@ -818,6 +832,46 @@ ElementSchedule TetrahedronFem::MakeElementSchedule(int num_threads) const {
       best_split = split;
     }
   }
+  // Who zeroes what: the one thread writing an entry, thread 0 for the entries no element
+  // touches, num_threads (the flush) for the shared ones.
+  auto runs = [&](const std::vector<int>& owner, std::vector<int>& list, std::vector<int>& start) {
+    list.clear();
+    start.assign(num_threads + 2, 0);
+    for (int w = 0; w <= num_threads; ++w) {
+      start[w] = static_cast<int>(list.size());
+      for (int i = 0; i < static_cast<int>(owner.size()); ++i) {
+        const int o = owner[i] == -1 ? 0 : owner[i] == -2 ? num_threads : owner[i];
+        if (o != w) continue;
+        if (!list.empty() && static_cast<int>(list.size()) > start[w] && list.back() == i) {
+          list.back() = i + 1;
+        } else {
+          list.push_back(i);
+          list.push_back(i + 1);
+        }
+      }
+    }
+    start[num_threads + 1] = static_cast<int>(list.size());
+  };
+  std::vector<int> node_owner(num_nodes_, -1), block_owner(num_blocks, -1);
+  for (int t = 0; t < num_threads; ++t)
+    for (int i = best.range[t]; i < best.range[t + 1]; ++i) {
+      const int e = best.elements[i];
+      for (int n : elements_[e].nodes)
+        node_owner[n] = (node_owner[n] == -1 || node_owner[n] == t) ? t : -2;
+      const unsigned shared = best.split_index[e] < 0 ? 0u : best.shared[best.split_index[e]];
+      for (int k = 0; k < 10; ++k) {
+        PLIANT_ASSERT(slots[e].slot[k] >= 0 && slots[e].slot[k] < num_blocks);
+        int& owner = block_owner[slots[e].slot[k]];
+        const int writer = (shared >> (4 + k) & 1u) ? -2 : t;
+        PLIANT_ASSERT(owner == -1 || owner == writer, "a block written directly and buffered");
+        owner = writer;
+      }
+    }
+  std::vector<int> dof_owner(3 * static_cast<size_t>(num_nodes_));
+  for (int n = 0; n < num_nodes_; ++n)
+    for (int c = 0; c < 3; ++c) dof_owner[3 * n + c] = node_owner[n];
+  runs(dof_owner, best.dof_runs, best.dof_start);
+  runs(block_owner, best.block_runs, best.block_start);
   best.buffer.assign(kSplitBuffer * best.split.size(), 0.0);
   best.energy.assign(ne, 0.0);
   best.inverted.assign(num_threads, 0);
@@ -837,16 +891,19 @@ void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& 
   ForceLoop<true>(x, data, f, scale, slots.data(), &matrix);
 }
 
-void TetrahedronFem::AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
+void TetrahedronFem::SetForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data,
                                           Eigen::VectorXd& f, double scale,
                                           std::span<const ElementScatter> slots,
                                           BlockSparseMatrix& matrix, ThreadPool* pool,
                                           ElementSchedule* schedule) const {
   if (pool == nullptr || pool->size() == 1 || schedule == nullptr) {
+    f.setZero();
+    matrix.SetZero();
     AddForceAndStiffness(x, data, f, scale, slots, matrix);
     return;
   }
   PLIANT_ASSERT(slots.size() == elements_.size());
+  PLIANT_ASSERT(schedule->block_start.size() == static_cast<size_t>(pool->size()) + 2);
   ForceLoopParallel<true>(x, data, f, scale, slots.data(), &matrix, *pool, *schedule);
 }
 

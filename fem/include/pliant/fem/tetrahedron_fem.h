@@ -104,6 +104,11 @@ struct ElementSchedule {
   std::vector<unsigned> shared;  ///< per split element: bit a node a, bit 4 + k block pair k
   std::vector<double> buffer, energy;
   std::vector<int> inverted;
+  /// What each thread zeroes first, as [begin, end) runs: dof_runs[dof_start[t] ..
+  /// dof_start[t + 1]) of f and block_runs[block_start[t] .. block_start[t + 1]) of the matrix
+  /// (thread 0 also the entries no element touches); entry num_threads: the shared nodes'
+  /// dofs and the buffered blocks, zeroed just before their flush.
+  std::vector<int> dof_runs, dof_start, block_runs, block_start;
   int num_threads() const { return range.empty() ? 0 : static_cast<int>(range.size()) - 1; }
 };
 
@@ -137,13 +142,16 @@ class TetrahedronFem {
   void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
                             double scale, std::span<const ElementScatter> slots,
                             BlockSparseMatrix& matrix) const;
-  /// The same on a pool's threads with a schedule from MakeElementSchedule(pool->size())
-  /// (serial, as above, when pool is null or has one thread); the same result exactly.
-  void AddForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
+  /// f = the forces and matrix = scale * K (both overwritten; the same values as zeroing both
+  /// and calling the above, exactly) on a pool's threads, with a schedule from
+  /// MakeElementSchedule(pool->size(), slots, matrix.num_blocks()); serial when pool is null or
+  /// has one thread. Each thread zeroes the entries it then writes (kept in its own cache).
+  void SetForceAndStiffness(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f,
                             double scale, std::span<const ElementScatter> slots,
                             BlockSparseMatrix& matrix, ThreadPool* pool,
                             ElementSchedule* schedule) const;
-  ElementSchedule MakeElementSchedule(int num_threads) const;
+  ElementSchedule MakeElementSchedule(int num_threads, std::span<const ElementScatter> slots,
+                                      int num_blocks) const;
 
   /// out += scale * K dx with the corotational tangent, matrix-free. No allocation.
   void AddStiffnessProduct(const TetFemData& data, double scale, const Eigen::VectorXd& dx,
