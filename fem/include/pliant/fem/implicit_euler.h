@@ -34,8 +34,9 @@ struct ImplicitEulerOptions {
   /// Threads for the element pass and the matrix products (<= 0: hardware_concurrency()),
   /// used with linear_solver kCg only (CHOLMOD's BLAS threads would be oversubscribed). 1 (the
   /// default) runs the serial code; every count gives the same result exactly (each sum is
-  /// formed in the serial order). Opt in only on an otherwise idle machine: the fork-joins of a
-  /// step wait for a free core, and under load two threads ran 6x slower than one.
+  /// formed in the serial order). Opt in only on an otherwise idle machine: a step's ~130
+  /// barriers (5 per CG iteration) each wait for the other thread, so beside one busy process
+  /// two threads ran at about half the one-thread speed (docs/fem.md).
   int num_threads = 1;
 };
 
