@@ -34,7 +34,7 @@ struct CalibrateArgs {
   double ftol = 1e-7;
   double voxel = 0.0;
   bool no_align = false;
-  bool refine_alignment = false;
+  std::string refine_alignment = "none";
   int subdivide = 0;
   bool point_to_point = false;
   int refine = 4;
@@ -83,7 +83,17 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.ftol_rel = a.ftol;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
-  o.refine_alignment = a.refine_alignment;
+  if (a.refine_alignment == "none") {
+    o.refine_alignment = calibration::AlignmentRefinementMode::kNone;
+  } else if (a.refine_alignment == "unobserved") {
+    o.refine_alignment = calibration::AlignmentRefinementMode::kUnobserved;
+  } else if (a.refine_alignment == "all") {
+    o.refine_alignment = calibration::AlignmentRefinementMode::kAll;
+  } else {
+    throw core::InputError(SourceLocation{"--refine-alignment"},
+                           core::StrCat("'", a.refine_alignment,
+                                        "' is not none, unobserved or all"));
+  }
   PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
                      a.refine, " must be in [1, 16]");
   o.refine = a.refine;
@@ -187,9 +197,11 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--subdivide", args->subdivide,
                   "Refine the recording's mesh N times (each tetrahedron into 8) before fitting: "
                   "linear tetrahedra on a coarse mesh are too stiff");
-  cmd->add_flag("--refine-alignment", args->refine_alignment,
-                "After the first fit, refine the alignment on all frames and refit (fixes a "
-                "rotation about a symmetry axis; can absorb model error)");
+  cmd->add_option("--refine-alignment", args->refine_alignment,
+                  "After the first fit, refine the alignment on all frames and refit: "
+                  "'unobserved' only along the motions the rest cloud leaves undetermined (a "
+                  "cylinder's rotation about its axis), 'all' in every direction; both can "
+                  "absorb model error; 'none' (default)");
   cmd->add_option("--threads", args->threads,
                   "Threads over the loaded frames (0: one per core); the result does not "
                   "depend on it");

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -165,61 +166,111 @@ struct AlignmentRefinement {
   double rms = 0;  // m, point-to-surface over the kept points, at the end
 };
 
+// Point-to-plane rows of clouds against their frames' surfaces at the motion D: residual
+// r = n . (D y - p) (p the nearest surface point, n its triangle's normal) and its Jacobian
+// (w x z . n, n) for D linearised as z + w x z + t; at most max_points_per_frame per frame,
+// none farther than max_distance.
+struct AlignmentRow {
+  Eigen::Matrix<double, 6, 1> j;
+  double r;
+};
+void AlignmentRows(const std::vector<const Cloud*>& clouds,
+                   const std::vector<const SurfaceDistance*>& surfaces, const Eigen::Isometry3d& d,
+                   int max_points_per_frame, double max_distance, std::vector<AlignmentRow>* rows) {
+  rows->clear();
+  for (std::size_t k = 0; k < clouds.size(); ++k) {
+    const Cloud& c = *clouds[k];
+    if (surfaces[k]->empty()) continue;
+    const std::size_t stride =
+        std::max<std::size_t>(1, (c.size() + max_points_per_frame - 1) / max_points_per_frame);
+    for (std::size_t i = 0; i < c.size(); i += stride) {
+      const Eigen::Vector3d z = d * c[i];
+      Eigen::Vector3d p, n;
+      const double d2 = surfaces[k]->SquaredDistance(z, &p, &n);
+      if (d2 > max_distance * max_distance || n.squaredNorm() == 0) continue;
+      AlignmentRow row;
+      row.r = n.dot(z - p);
+      row.j << z.cross(n), n;
+      rows->push_back(row);
+    }
+  }
+}
+
+// Trimmed normal equations of the rows: kept |r| <= 3 robust sigmas. Returns the rms kept.
+double AlignmentNormalEquations(const std::vector<AlignmentRow>& rows,
+                                Eigen::Matrix<double, 6, 6>* a, Eigen::Matrix<double, 6, 1>* b) {
+  std::vector<double> abs_r(rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) abs_r[i] = std::abs(rows[i].r);
+  std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
+  const double cut = std::max(3 * 1.4826 * abs_r[abs_r.size() / 2], 1e-6);
+  a->setZero();
+  b->setZero();
+  double ss = 0;
+  int kept = 0;
+  for (const AlignmentRow& row : rows) {
+    if (std::abs(row.r) > cut) continue;
+    a->noalias() += row.j * row.j.transpose();
+    b->noalias() += row.j * row.r;
+    ss += row.r * row.r;
+    ++kept;
+  }
+  return kept > 0 ? std::sqrt(ss / kept) : 0;
+}
+
+// The rigid-motion directions (in (w, t), with t = length u for u in radians, so that a
+// rotation and a translation moving the object's points alike compare) that the rest frame's cloud does not determine: the
+// eigenvectors of its point-to-plane information whose eigenvalue is below `ratio` times the
+// largest, e.g. the rotation about a cylinder's axis. Columns, possibly none.
+Eigen::Matrix<double, 6, Eigen::Dynamic> UnobservedMotions(const std::vector<AlignmentRow>& rows,
+                                                           double length, double ratio,
+                                                           Eigen::Matrix<double, 6, 1>* spectrum) {
+  Eigen::Matrix<double, 6, 6> a;
+  Eigen::Matrix<double, 6, 1> b;
+  AlignmentNormalEquations(rows, &a, &b);
+  Eigen::Matrix<double, 6, 6> scale = Eigen::Matrix<double, 6, 6>::Identity();
+  scale.diagonal().tail<3>().setConstant(length);  // t = length u
+  const Eigen::Matrix<double, 6, 6> as = scale * a * scale;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(as);
+  *spectrum = eig.eigenvalues() / std::max(1e-300, eig.eigenvalues().maxCoeff());
+  std::vector<int> free;
+  for (int i = 0; i < 6; ++i)
+    if ((*spectrum)[i] < ratio) free.push_back(i);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> basis(6, static_cast<int>(free.size()));
+  for (std::size_t k = 0; k < free.size(); ++k)
+    basis.col(static_cast<int>(k)) = (scale * eig.eigenvectors().col(free[k])).normalized();
+  return basis;
+}
+
 // One rigid motion D of all the clouds (already aligned on the rest frame) minimising their
 // point-to-surface distances to their own frames' surfaces (the simulated shapes), by
-// Gauss-Newton on the point-to-plane residuals r = n . (D y - p) (p the nearest surface point,
-// n its triangle's normal; D linearised as y + w x y + t), trimmed at 3 robust sigmas and at
+// Gauss-Newton on the point-to-plane residuals, trimmed at 3 robust sigmas and at
 // `max_distance`. The rest frame alone leaves a rotation about an axis of symmetry of the
-// object (a cylinder's) undetermined; the dents of the loaded frames determine it.
+// object (a cylinder's) undetermined; the dents of the loaded frames determine it. With
+// `basis` (6 x m), D moves only along those directions (the others stay as the rest frame's
+// ICP put them).
 AlignmentRefinement RefineAlignment(const std::vector<const Cloud*>& clouds,
-                                    const std::vector<SurfaceDistance>& surfaces,
-                                    int max_points_per_frame, double max_distance) {
+                                    const std::vector<const SurfaceDistance*>& surfaces,
+                                    int max_points_per_frame, double max_distance,
+                                    const Eigen::Matrix<double, 6, Eigen::Dynamic>* basis) {
   AlignmentRefinement out;
-  struct Row {
-    Eigen::Matrix<double, 6, 1> j;
-    double r;
-  };
-  std::vector<Row> rows;
-  std::vector<double> abs_r;
+  std::vector<AlignmentRow> rows;
   for (int it = 0; it < 30; ++it) {
-    rows.clear();
-    for (std::size_t k = 0; k < clouds.size(); ++k) {
-      const Cloud& c = *clouds[k];
-      if (surfaces[k].empty()) continue;
-      const std::size_t stride =
-          std::max<std::size_t>(1, (c.size() + max_points_per_frame - 1) / max_points_per_frame);
-      for (std::size_t i = 0; i < c.size(); i += stride) {
-        const Eigen::Vector3d z = out.transform * c[i];
-        Eigen::Vector3d p, n;
-        const double d2 = surfaces[k].SquaredDistance(z, &p, &n);
-        if (d2 > max_distance * max_distance || n.squaredNorm() == 0) continue;
-        Row row;
-        row.r = n.dot(z - p);
-        row.j << z.cross(n), n;
-        rows.push_back(row);
-      }
-    }
+    AlignmentRows(clouds, surfaces, out.transform, max_points_per_frame, max_distance, &rows);
     if (rows.size() < 6) break;
-    abs_r.resize(rows.size());
-    for (std::size_t i = 0; i < rows.size(); ++i) abs_r[i] = std::abs(rows[i].r);
-    std::nth_element(abs_r.begin(), abs_r.begin() + abs_r.size() / 2, abs_r.end());
-    const double cut = std::max(3 * 1.4826 * abs_r[abs_r.size() / 2], 1e-6);
-    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-    double ss = 0;
-    int kept = 0;
-    for (const Row& row : rows) {
-      if (std::abs(row.r) > cut) continue;
-      a.noalias() += row.j * row.j.transpose();
-      b.noalias() += row.j * row.r;
-      ss += row.r * row.r;
-      ++kept;
-    }
-    out.rms = kept > 0 ? std::sqrt(ss / kept) : 0;
+    Eigen::Matrix<double, 6, 6> a;
+    Eigen::Matrix<double, 6, 1> b;
+    out.rms = AlignmentNormalEquations(rows, &a, &b);
     out.iterations = it + 1;
     // A touch of Levenberg damping keeps a direction the data hardly see from running away.
-    a.diagonal().array() += 1e-12 * a.trace();
-    const Eigen::Matrix<double, 6, 1> delta = -a.ldlt().solve(b);
+    Eigen::Matrix<double, 6, 1> delta;
+    if (basis != nullptr) {
+      Eigen::MatrixXd ab = basis->transpose() * a * *basis;
+      ab.diagonal().array() += 1e-12 * ab.trace();
+      delta = -*basis * ab.ldlt().solve(basis->transpose() * b);
+    } else {
+      a.diagonal().array() += 1e-12 * a.trace();
+      delta = -a.ldlt().solve(b);
+    }
     const Eigen::Vector3d w = delta.head<3>(), t = delta.tail<3>();
     Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
     if (w.norm() > 0) step.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
@@ -357,12 +408,31 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                                          : static_cast<int>(std::thread::hardware_concurrency()),
                                      static_cast<int>(loaded.size())));
   std::vector<std::unique_ptr<VisibilityRenderer>> views(pool.size());
+  // Each thread creates (and replaces) its own renderer: an OpenGL context must not be
+  // destroyed by a thread other than the one it is current in (OSMesa then hangs the next
+  // MakeCurrent).
+  struct ReleaseViews {  // on every exit, each context released by its own thread
+    fem::ThreadPool& pool;
+    std::vector<std::unique_ptr<VisibilityRenderer>>& views;
+    ~ReleaseViews() {
+      pool.Run([this](int t) { views[t].reset(); });
+    }
+  } release_views{pool, views};
   auto make_views = [&] {
     if (!rec.camera) return;
-    for (auto& v : views)
-      v = std::make_unique<VisibilityRenderer>(*rec.camera,
-                                               result.cloud_to_model * rec.camera->X_WC,
-                                               boundary, options.visibility_tolerance);
+    std::vector<std::exception_ptr> errors(pool.size());
+    pool.Run([&](int t) {
+      try {
+        views[t].reset();
+        views[t] = std::make_unique<VisibilityRenderer>(
+            *rec.camera, result.cloud_to_model * rec.camera->X_WC, boundary,
+            options.visibility_tolerance);
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
+    });
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
   };
   make_views();
   result.setup_seconds = Seconds(t_start);
@@ -433,29 +503,56 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   int evaluations = result.optimizer.evaluations;
 
   // 4b. The alignment again, on every frame at the first optimum's shapes, then a refit from
-  // that optimum with the new alignment (one more start, a smaller simplex).
-  if (options.align && options.refine_alignment) {
-    evaluate(result.optimizer.u);
-    ++evaluations;
+  // that optimum with the new alignment (one more start, a smaller simplex). kUnobserved moves
+  // only along the motions the alignment frame's cloud leaves undetermined (a cylinder's
+  // rotation about its axis, along which the ICP drifts with the noise): the loaded frames'
+  // dents fix those, and the well-determined directions keep the ICP's values, so that the
+  // alignment cannot absorb model error there.
+  if (options.align && options.refine_alignment != AlignmentRefinementMode::kNone) {
     std::vector<const Cloud*> clouds;
     std::vector<SurfaceDistance> surfaces;
+    int align_index = -1;  // of the alignment frame in clouds
     if (std::find(loaded.begin(), loaded.end(), align_frame) == loaded.end()) {
+      align_index = 0;
       clouds.push_back(&filtered[align_frame]);
       surfaces.emplace_back(rec.mesh.points, boundary, TrianglesSeen(boundary, rest_visible),
                             options.refine);
     }
+    evaluate(result.optimizer.u);
+    ++evaluations;
     for (std::size_t k = 0; k < loaded.size(); ++k) {
+      if (loaded[k] == align_frame) align_index = static_cast<int>(clouds.size());
       clouds.push_back(&filtered[loaded[k]]);
       surfaces.emplace_back(last_sims[k].positions, boundary,
                             TrianglesSeen(boundary, last_loose[k]), options.refine);
     }
-    const AlignmentRefinement ar = RefineAlignment(
-        clouds, surfaces, options.icp.max_points, options.icp.max_correspondence_distance);
+    std::vector<const SurfaceDistance*> surface_ptrs;
+    for (const auto& sd : surfaces) surface_ptrs.push_back(&sd);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> basis(6, 6);
+    basis.setIdentity();
+    if (options.refine_alignment == AlignmentRefinementMode::kUnobserved) {
+      std::vector<AlignmentRow> rows;
+      AlignmentRows({clouds[align_index]}, {surface_ptrs[align_index]},
+                    Eigen::Isometry3d::Identity(), options.icp.max_points,
+                    options.icp.max_correspondence_distance, &rows);
+      Eigen::Matrix<double, 6, 1> spectrum = Eigen::Matrix<double, 6, 1>::Zero();
+      if (rows.size() >= 6)
+        basis = UnobservedMotions(rows, box.diagonal().norm(), options.unobserved_ratio,
+                                  &spectrum);
+      result.alignment_spectrum = spectrum;
+      Log(options, StrCat("alignment: ", basis.cols(), " motion(s) the '",
+                          result.alignment_frame, "' cloud leaves undetermined (information "
+                          "spectrum / largest: ", spectrum.transpose(), ")"));
+    }
+    if (basis.cols() > 0) {
+    const AlignmentRefinement ar =
+        RefineAlignment(clouds, surface_ptrs, options.icp.max_points,
+                        options.icp.max_correspondence_distance, &basis);
     result.alignment_refinement = ar.transform;
     result.alignment_refinement_iterations = ar.iterations;
     result.alignment_refinement_rms = ar.rms;
     const double angle = Eigen::AngleAxisd(ar.transform.rotation()).angle() * 180 / M_PI;
-    Log(options, StrCat("alignment refined on all frames: ", angle, " degrees, ",
+    Log(options, StrCat("alignment refined on all frames (", basis.cols(), " directions): ", angle, " degrees, ",
                         ar.transform.translation().norm() * 1e3, " mm, rms ", ar.rms * 1e3,
                         " mm, ", ar.iterations, " iterations"));
     for (auto& c : filtered) c = Transform(ar.transform, c);
@@ -483,6 +580,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     result.optimizer.u = second.u;
     result.optimizer.value = second.value;
     result.optimizer.evaluations = evaluations;
+    }
   }
   const Eigen::VectorXd u_best = result.optimizer.u;
 
@@ -743,7 +841,10 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                     {"refinement_rms_m", r.alignment_refinement_rms},
                     {"refinement_rotation_deg",
                      Eigen::AngleAxisd(r.alignment_refinement.rotation()).angle() * 180 / M_PI},
-                    {"refinement_translation_m", r.alignment_refinement.translation().norm()}};
+                    {"refinement_translation_m", r.alignment_refinement.translation().norm()},
+                    {"information_spectrum",
+                     std::vector<double>(r.alignment_spectrum.data(),
+                                         r.alignment_spectrum.data() + 6)}};
   json m = json::array();
   for (int a = 0; a < 4; ++a) {
     json row = json::array();

@@ -52,7 +52,8 @@ TEST(CalibrateCommand, WritesEveryOutput) {
   const auto out = kTmp / "out";
   std::filesystem::remove_all(out);
   const CommandRun r = Pliant("calibrate " + SmallRecording().string() + " --out " + out.string() +
-                       " --starts 1 --max-evals 12 --set object/spread.radius=0");
+                       " --starts 1 --max-evals 12 --set object/spread.radius=0 "
+                       "--refine-alignment unobserved");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("object/fem.youngModulus"), std::string::npos) << r.output;
   for (const char* f : {"result.json", "trace.csv", "convergence.png", "calibrated.xml",
@@ -63,6 +64,13 @@ TEST(CalibrateCommand, WritesEveryOutput) {
   EXPECT_EQ(j["parameters"].size(), 2u);
   EXPECT_GT(j["evaluations"].get<int>(), 12);  // the start, the Hessian and the optimum again
   EXPECT_GT(j["noise_sigma_m"].get<double>(), 0.0);
+  // An upright cylinder's rest cloud leaves exactly one motion free, the rotation about its
+  // axis: --refine-alignment unobserved fixes it on all frames, and only it.
+  int free = 0;
+  for (double v : j["alignment"]["information_spectrum"]) free += v < 1e-3;
+  EXPECT_EQ(free, 1) << j["alignment"].dump();
+  EXPECT_TRUE(j["alignment"]["refined_on_all_frames"].get<bool>());
+  EXPECT_LT(j["alignment"]["refinement_translation_m"].get<double>(), 1e-4);
   std::ifstream csv(out / "trace.csv");
   std::string header;
   std::getline(csv, header);
@@ -113,6 +121,9 @@ TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
   expect(Pliant("calibrate " + rec + " --set object/fem.poissonRatio=0.7"), "--set: error:");
   expect(Pliant("calibrate " + rec + " --alpha -1"), "--alpha: error: alpha = -1");
   expect(Pliant("calibrate " + rec + " --starts 0"), "--starts: error:");
+  expect(Pliant("calibrate " + rec + " --refine-alignment some"),
+         "--refine-alignment: error: 'some' is not none, unobserved or all");
+  expect(Pliant("calibrate " + rec + " --threads -1"), "--threads: error: threads = -1");
   expect(Pliant("calibrate " + rec + " --scene /nonexistent.xml"),
          "--scene: error: cannot read the scene template");
   expect(Pliant("calibrate " + (kTmp / "missing").string()),

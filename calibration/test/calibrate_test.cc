@@ -96,6 +96,7 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   o.optimizer.xtol_abs = 1e-6;
   o.optimizer.ftol_rel = 1e-12;
   o.optimizer.max_evaluations = 150;
+  o.refine_alignment = AlignmentRefinementMode::kUnobserved;
   const CalibrationResult r = Calibrate(rec, o);
   ASSERT_EQ(r.parameters.size(), 2u);
   // Measured: E +0.05 %, nu +0.003, rms 7 um; what remains is the ICP's alignment (checked
@@ -108,6 +109,10 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_LT(residual.translation().norm(), 2e-4);
   EXPECT_LT(Eigen::AngleAxisd(residual.rotation()).angle(), 0.1 * M_PI / 180);
   EXPECT_TRUE(r.icp.converged);
+  // A box has no rigid motion its rest cloud leaves free: nothing for the refinement of the
+  // unobserved motions on all frames to do (no refit).
+  EXPECT_GT(r.alignment_spectrum.minCoeff(), o.unobserved_ratio);
+  EXPECT_EQ(r.alignment_refinement_iterations, 0);
   // Noise-free samples: tiny noise, a residual far below a millimetre, identifiable.
   EXPECT_LT(r.noise_sigma, 2e-4);
   EXPECT_LT(std::sqrt(r.error), 3e-5);
@@ -153,6 +158,9 @@ TEST(Calibrate, TheThreadCountDoesNotChangeTheResult) {
   CalibrationOptions o;
   o.optimizer.starts = 1;
   o.optimizer.max_evaluations = 12;
+  // The refinement on all frames re-creates each thread's renderer: a context released by
+  // another thread than its own hung OSMesa.
+  o.refine_alignment = AlignmentRefinementMode::kAll;
   std::vector<CalibrationResult> r;
   for (int threads : {1, 2, 3}) {
     o.threads = threads;
@@ -161,6 +169,7 @@ TEST(Calibrate, TheThreadCountDoesNotChangeTheResult) {
   EXPECT_EQ(r[0].threads, 1);
   EXPECT_EQ(r[1].threads, 2);
   EXPECT_EQ(r[2].threads, 2);  // no more threads than loaded frames
+  EXPECT_GT(r[0].alignment_refinement_iterations, 0);
   for (int k = 1; k < 3; ++k) {
     EXPECT_EQ(r[k].evaluations, r[0].evaluations);
     EXPECT_EQ(r[k].newton_iterations, r[0].newton_iterations);

@@ -36,6 +36,8 @@
 
 namespace pliant::calibration {
 
+enum class AlignmentRefinementMode { kNone, kUnobserved, kAll };
+
 struct CalibrationOptions {
   /// Template scene text; empty: the built-in calibration/data/press.xml.
   std::string template_xml;
@@ -63,11 +65,15 @@ struct CalibrationOptions {
   bool align = true;                 ///< false: trust the recording's registration
   /// After the first fit, refine the alignment on every frame at once (the clouds against
   /// the simulated shapes at that optimum: the loaded frames' dents fix what the rest frame
-  /// leaves free, e.g. a rotation about a cylinder's axis), then refit from that optimum.
-  /// Off by default: it recovers the rotation (2.9 -> 0.07 degrees on a synthetic cylinder)
-  /// but lets the alignment absorb model error (the CalculiX control cylinder's E went from
-  /// -4 % to -11 %), and it did not improve nu on average (docs/calibration.md).
-  bool refine_alignment = false;
+  /// leaves free, e.g. a rotation about a cylinder's axis, along which the ICP drifts with
+  /// the noise), then refit from that optimum. kUnobserved moves only along the motions whose
+  /// point-to-plane information in the alignment frame is below unobserved_ratio of the
+  /// largest (nothing to do, no refit, for an object without symmetry); kAll moves in all six.
+  /// Off by default: on 10 synthetic cylinders kUnobserved brought |dnu| from 0.033 to 0.022,
+  /// but on the CalculiX control cylinder it turned the alignment 2.1 degrees about the axis
+  /// to absorb model error (E -4 % -> -11 %), kAll -11 % too (docs/calibration.md).
+  AlignmentRefinementMode refine_alignment = AlignmentRefinementMode::kNone;
+  double unobserved_ratio = 1e-3;
   int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)
   double visibility_tolerance = 2e-3;  ///< m (renderer.h depth_tolerance)
   /// Threads over the loaded frames (each frame's solve, visibility and error); <= 0: one per
@@ -119,6 +125,9 @@ struct CalibrationResult {
   Eigen::Isometry3d alignment_refinement = Eigen::Isometry3d::Identity();
   int alignment_refinement_iterations = 0;  ///< 0: not refined
   double alignment_refinement_rms = 0;      ///< m, point to surface, trimmed, at its end
+  /// Eigenvalues / largest of the alignment frame's point-to-plane information (kUnobserved;
+  /// the directions below CalibrationOptions::unobserved_ratio were refined on all frames).
+  Eigen::Matrix<double, 6, 1> alignment_spectrum = Eigen::Matrix<double, 6, 1>::Zero();
   std::string alignment_frame;
   Eigen::MatrixXd hessian;     ///< natural coordinates
   Eigen::MatrixXd covariance;  ///< natural coordinates
