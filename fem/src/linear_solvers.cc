@@ -11,29 +11,38 @@
 
 namespace pliant::fem {
 
-template <class Direction>
-CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
-                                const Operator& preconditioner, const Eigen::VectorXd& b,
-                                Eigen::VectorXd& x, const CgOptions& options) {
+template <class Multiply>
+bool ConjugateGradient::Start(const Multiply& multiply, bool with_z, const Eigen::VectorXd& b,
+                              Eigen::VectorXd& x, CgResult& result, double* norm_b) {
   const Eigen::Index n = b.size();
   PLIANT_ASSERT(x.size() == n);
   r_.resize(n);
   p_.resize(n);
   q_.resize(n);
-  if (preconditioner) z_.resize(n);
-  CgResult result;
-  const double norm_b = b.norm();
-  if (norm_b == 0) {
+  if (with_z) z_.resize(n);
+  *norm_b = b.norm();
+  if (*norm_b == 0) {
     x.setZero();
     result.converged = true;
-    return result;
+    return false;
   }
   if (x.isZero(0)) {
-    r_ = b;  // SOFA's default start: x0 = 0, saves one product
+    r_ = b;
   } else {
-    a(x, q_);
+    multiply(x, q_);
     r_ = b - q_;
   }
+  return true;
+}
+
+template <class Direction>
+CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
+                                const Operator& preconditioner, const Eigen::VectorXd& b,
+                                Eigen::VectorXd& x, const CgOptions& options) {
+  const Eigen::Index n = b.size();
+  CgResult result;
+  double norm_b = 0;
+  if (!Start(a, static_cast<bool>(preconditioner), b, x, result, &norm_b)) return result;
   double rr = r_.squaredNorm();
   const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
   double rho = 0;
@@ -125,25 +134,12 @@ CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const
 CgResult ConjugateGradient::SolveThreaded(const BlockSparseMatrix& a, bool jacobi,
                                           const Eigen::VectorXd& b, Eigen::VectorXd& x,
                                           const CgOptions& options, ThreadPool& pool) {
-  const Eigen::Index n = b.size();
-  PLIANT_ASSERT(x.size() == n);
-  r_.resize(n);
-  p_.resize(n);
-  q_.resize(n);
-  if (jacobi) z_.resize(n);
   CgResult result;
-  const double norm_b = b.norm();
-  if (norm_b == 0) {
-    x.setZero();
-    result.converged = true;
-    return result;
-  }
-  if (x.isZero(0)) {
-    r_ = b;
-  } else {
-    a.Multiply(x, q_, &pool);
-    r_ = b - q_;
-  }
+  double norm_b = 0;
+  auto multiply = [&](const Eigen::VectorXd& in, Eigen::VectorXd& out) {
+    a.Multiply(in, out, &pool);
+  };
+  if (!Start(multiply, jacobi, b, x, result, &norm_b)) return result;
   if (jacobi) z_ = inv_diag_.cwiseProduct(r_);
   // Shared between the threads; written by thread 0 before a barrier, read after it.
   double rr = r_.squaredNorm();

@@ -46,6 +46,12 @@ class ConjugateGradient {
                  Eigen::VectorXd& x, const CgOptions& options, ThreadPool* pool = nullptr);
 
  private:
+  // Sizes the work vectors (z_ when `with_z`) and sets r_ = b - A x, A x by `multiply(x, q_)`
+  // (r_ = b from x = 0, SOFA's default start: one product saved). Returns false for b = 0: x
+  // is then 0 and `result` converged. Otherwise *norm_b = |b|.
+  template <class Multiply>
+  bool Start(const Multiply& multiply, bool with_z, const Eigen::VectorXd& b, Eigen::VectorXd& x,
+             CgResult& result, double* norm_b);
   template <class Direction>
   CgResult Run(Direction&& direction, const Operator& a, const Operator& preconditioner,
                const Eigen::VectorXd& b, Eigen::VectorXd& x, const CgOptions& options);
