@@ -511,28 +511,34 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   if (options.align && options.refine_alignment != AlignmentRefinementMode::kNone) {
     std::vector<const Cloud*> clouds;
     std::vector<SurfaceDistance> surfaces;
-    int align_index = -1;  // of the alignment frame in clouds
-    if (std::find(loaded.begin(), loaded.end(), align_frame) == loaded.end()) {
-      align_index = 0;
+    const bool rest_apart =
+        std::find(loaded.begin(), loaded.end(), align_frame) == loaded.end();
+    if (rest_apart) {
       clouds.push_back(&filtered[align_frame]);
       surfaces.emplace_back(rec.mesh.points, boundary, TrianglesSeen(boundary, rest_visible),
                             options.refine);
     }
-    evaluate(result.optimizer.u);
-    ++evaluations;
-    for (std::size_t k = 0; k < loaded.size(); ++k) {
-      if (loaded[k] == align_frame) align_index = static_cast<int>(clouds.size());
-      clouds.push_back(&filtered[loaded[k]]);
-      surfaces.emplace_back(last_sims[k].positions, boundary,
-                            TrianglesSeen(boundary, last_loose[k]), options.refine);
-    }
-    std::vector<const SurfaceDistance*> surface_ptrs;
-    for (const auto& sd : surfaces) surface_ptrs.push_back(&sd);
-    Eigen::Matrix<double, 6, Eigen::Dynamic> basis(6, 6);
-    basis.setIdentity();
+    // The loaded frames' clouds and their simulated surfaces at the first optimum.
+    auto add_loaded_frames = [&] {
+      evaluate(result.optimizer.u);
+      ++evaluations;
+      for (std::size_t k = 0; k < loaded.size(); ++k) {
+        clouds.push_back(&filtered[loaded[k]]);
+        surfaces.emplace_back(last_sims[k].positions, boundary,
+                              TrianglesSeen(boundary, last_loose[k]), options.refine);
+      }
+    };
+    if (!rest_apart) add_loaded_frames();
+    Eigen::Matrix<double, 6, Eigen::Dynamic> basis = Eigen::Matrix<double, 6, 6>::Identity();
     if (options.refine_alignment == AlignmentRefinementMode::kUnobserved) {
+      // From the alignment frame alone, before any evaluation: nothing to do for an object
+      // without a free motion.
+      const int align_index =
+          rest_apart ? 0
+                     : static_cast<int>(std::find(loaded.begin(), loaded.end(), align_frame) -
+                                        loaded.begin());
       std::vector<AlignmentRow> rows;
-      AlignmentRows({clouds[align_index]}, {surface_ptrs[align_index]},
+      AlignmentRows({clouds[align_index]}, {&surfaces[align_index]},
                     Eigen::Isometry3d::Identity(), options.icp.max_points,
                     options.icp.max_correspondence_distance, &rows);
       Eigen::Matrix<double, 6, 1> spectrum = Eigen::Matrix<double, 6, 1>::Zero();
@@ -545,41 +551,45 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                           "spectrum / largest: ", spectrum.transpose(), ")"));
     }
     if (basis.cols() > 0) {
-    const AlignmentRefinement ar =
-        RefineAlignment(clouds, surface_ptrs, options.icp.max_points,
-                        options.icp.max_correspondence_distance, &basis);
-    result.alignment_refinement = ar.transform;
-    result.alignment_refinement_iterations = ar.iterations;
-    result.alignment_refinement_rms = ar.rms;
-    const double angle = Eigen::AngleAxisd(ar.transform.rotation()).angle() * 180 / M_PI;
-    Log(options, StrCat("alignment refined on all frames (", basis.cols(), " directions): ", angle, " degrees, ",
-                        ar.transform.translation().norm() * 1e3, " mm, rms ", ar.rms * 1e3,
-                        " mm, ", ar.iterations, " iterations"));
-    for (auto& c : filtered) c = Transform(ar.transform, c);
-    result.cloud_to_model = ar.transform * result.cloud_to_model;
-    result.noise_sigma = EstimateNoise(filtered[align_frame], samples);
-    trees.clear();
-    for (int f : loaded) trees.emplace_back(filtered[f]);
-    make_views();
-    NelderMeadOptions refit = options.optimizer;
-    refit.centres = {result.optimizer.u};
-    refit.initial_step = std::min(refit.initial_step, 0.05);
-    const int first = static_cast<int>(result.optimizer.starts.size());
-    const int offset = evaluations;
-    NelderMeadResult second = MinimizeNelderMead(
-        evaluate, dim, refit, [&](int start, int evaluation, double value, double best) {
-          if (options.on_evaluation) options.on_evaluation(first + start, offset + evaluation, value, best);
-        });
-    evaluations += second.evaluations;
-    for (auto& row : second.trace) {
-      row.start += first;
-      row.evaluation += offset;
-      result.optimizer.trace.push_back(row);
-    }
-    result.optimizer.starts.push_back(second.starts.front());
-    result.optimizer.u = second.u;
-    result.optimizer.value = second.value;
-    result.optimizer.evaluations = evaluations;
+      if (rest_apart) add_loaded_frames();
+      std::vector<const SurfaceDistance*> surface_ptrs;
+      for (const auto& sd : surfaces) surface_ptrs.push_back(&sd);
+      const AlignmentRefinement ar =
+          RefineAlignment(clouds, surface_ptrs, options.icp.max_points,
+                          options.icp.max_correspondence_distance, &basis);
+      result.alignment_refinement = ar.transform;
+      result.alignment_refinement_iterations = ar.iterations;
+      result.alignment_refinement_rms = ar.rms;
+      const double angle = Eigen::AngleAxisd(ar.transform.rotation()).angle() * 180 / M_PI;
+      Log(options, StrCat("alignment refined on all frames (", basis.cols(), " directions): ",
+                          angle, " degrees, ", ar.transform.translation().norm() * 1e3,
+                          " mm, rms ", ar.rms * 1e3, " mm, ", ar.iterations, " iterations"));
+      for (auto& c : filtered) c = Transform(ar.transform, c);
+      result.cloud_to_model = ar.transform * result.cloud_to_model;
+      result.noise_sigma = EstimateNoise(filtered[align_frame], samples);
+      trees.clear();
+      for (int f : loaded) trees.emplace_back(filtered[f]);
+      make_views();
+      NelderMeadOptions refit = options.optimizer;
+      refit.centres = {result.optimizer.u};
+      refit.initial_step = std::min(refit.initial_step, 0.05);
+      const int first = static_cast<int>(result.optimizer.starts.size());
+      const int offset = evaluations;
+      NelderMeadResult second = MinimizeNelderMead(
+          evaluate, dim, refit, [&](int start, int evaluation, double value, double best) {
+            if (options.on_evaluation)
+              options.on_evaluation(first + start, offset + evaluation, value, best);
+          });
+      evaluations += second.evaluations;
+      for (auto& row : second.trace) {
+        row.start += first;
+        row.evaluation += offset;
+        result.optimizer.trace.push_back(row);
+      }
+      result.optimizer.starts.push_back(second.starts.front());
+      result.optimizer.u = second.u;
+      result.optimizer.value = second.value;
+      result.optimizer.evaluations = evaluations;
     }
   }
   const Eigen::VectorXd u_best = result.optimizer.u;
