@@ -15,6 +15,7 @@ struct VisibilityRenderer::Impl {
   std::vector<fem::Triangle> triangles;
   render::Triangles tri;
   render::VisibilityOptions options;
+  render::Visibility visibility;  // reused: its image-sized buffers are not reallocated
   double cos_max = 0;
 };
 
@@ -52,8 +53,8 @@ void VisibilityRenderer::Visible(const std::vector<Eigen::Vector3d>& x, std::vec
   for (int i = 0; i < v.rows(); ++i) v.row(i) = x[i].transpose();
   render::Scene scene;
   scene.surfaces.emplace_back(std::move(v), impl_->tri);
-  const render::Visibility vis =
-      impl_->renderer.RenderVisibility(scene, *impl_->camera, 0, impl_->options);
+  impl_->renderer.RenderVisibility(scene, *impl_->camera, 0, impl_->options, &impl_->visibility);
+  const render::Visibility& vis = impl_->visibility;
   std::vector<bool> used(x.size(), false);
   for (const auto& t : impl_->triangles)
     for (int i : t) used[i] = true;

@@ -232,6 +232,12 @@ struct Renderer::Impl {
   GLuint ms_fbo = 0, ms_color = 0, ms_depth = 0;          // multisampled colour pass
   GLuint color_fbo = 0, color_rb = 0, color_depth = 0;    // single-sample / resolve target
   GLuint geo_fbo = 0, geo_depth_rb = 0, geo_zbuffer = 0;  // depth + IDs
+  // Read-back scratch of the depth/ID pass, kept between renders: a fresh 640x480 buffer per
+  // render costs ~600 page faults (glibc returns such blocks to the kernel on free), which
+  // was 3/4 of a calibration's visibility time.
+  std::vector<float> depth_id;
+  std::vector<std::uint32_t> ids;
+  std::vector<int> incident_start, incident, incident_fill;
 
   void MakeCurrent() {
     if (!OSMesaMakeCurrent(context, default_buffer.data(), GL_UNSIGNED_BYTE, 1, 1)) {
@@ -458,12 +464,14 @@ struct Renderer::Impl {
         [&](std::size_t s) { return s == id_surface ? id_program : geometry_program; },
         [](bool) {});
     glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    std::vector<float> depth_id(std::size_t(w) * h * 2);
+    depth_id.resize(std::size_t(w) * h * 2);
     glReadBuffer(GL_COLOR_ATTACHMENT0);
     glReadPixels(0, 0, w, h, GL_RG, GL_FLOAT, depth_id.data());
     CheckGl("depth/ID render");
     if (depth) {
-      *depth = DepthImage(w, h);
+      depth->width = w;
+      depth->height = h;
+      depth->metres.resize(std::size_t(w) * h);
       for (std::size_t p = 0; p < depth->metres.size(); ++p) depth->metres[p] = depth_id[2 * p];
     }
     if (ids) {
@@ -595,6 +603,13 @@ DepthImage Renderer::RenderDepth(const Scene& scene, const Camera& camera) {
 
 Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
                                       std::size_t surface_index, const VisibilityOptions& options) {
+  Visibility result;
+  RenderVisibility(scene, camera, surface_index, options, &result);
+  return result;
+}
+
+void Renderer::RenderVisibility(const Scene& scene, const Camera& camera, std::size_t surface_index,
+                                const VisibilityOptions& options, Visibility* out) {
   PLIANT_CHECK_INPUT(surface_index < scene.surfaces.size(), NoLocation(),
                      "RenderVisibility: surface index ", surface_index,
                      " out of range (the scene has ", scene.surfaces.size(), " surfaces)");
@@ -605,16 +620,19 @@ Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
                      "RenderVisibility: surface ", surface_index, " has ",
                      scene.surfaces[surface_index].triangle_count(),
                      " triangles; at most 2^24 - 1 are supported");
-  Visibility result;
-  std::vector<std::uint32_t> ids;
+  Visibility& result = *out;
+  std::vector<std::uint32_t>& ids = impl_->ids;
   impl_->RenderGeometry(scene, camera, surface_index, &result.depth, &ids);
   const TriangleSurface& surface = scene.surfaces[surface_index];
   const int w = camera.width(), h = camera.height();
   const int triangle_count = surface.triangle_count();
   result.triangle_pixels.assign(triangle_count, 0);
-  result.triangle_at_pixel.assign(ids.size(), -1);
+  result.triangle_at_pixel.resize(ids.size());
   for (std::size_t p = 0; p < ids.size(); ++p) {
-    if (ids[p] == 0) continue;
+    if (ids[p] == 0) {
+      result.triangle_at_pixel[p] = -1;
+      continue;
+    }
     const int t = int(ids[p]) - 1;
     PLIANT_ASSERT(t < triangle_count, "ID render produced triangle ", t);
     result.triangle_at_pixel[p] = t;
@@ -626,12 +644,16 @@ Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
   // Vertex -> incident triangles (CSR).
   const Triangles& f = surface.triangles();
   const int vertex_count = surface.vertex_count();
-  std::vector<int> start(vertex_count + 1, 0), incident(std::size_t(3) * triangle_count);
+  std::vector<int>& start = impl_->incident_start;
+  std::vector<int>& incident = impl_->incident;
+  std::vector<int>& fill = impl_->incident_fill;
+  start.assign(vertex_count + 1, 0);
+  incident.resize(std::size_t(3) * triangle_count);
   for (int t = 0; t < triangle_count; ++t) {
     for (int k = 0; k < 3; ++k) ++start[f(t, k) + 1];
   }
   for (int v = 0; v < vertex_count; ++v) start[v + 1] += start[v];
-  std::vector<int> fill(start.begin(), start.end() - 1);
+  fill.assign(start.begin(), start.end() - 1);
   for (int t = 0; t < triangle_count; ++t) {
     for (int k = 0; k < 3; ++k) incident[fill[f(t, k)]++] = t;
   }
@@ -655,7 +677,6 @@ Visibility Renderer::RenderVisibility(const Scene& scene, const Camera& camera,
     }
     result.vertices[v] = visible;
   }
-  return result;
 }
 
 }  // namespace pliant::render

@@ -1,6 +1,8 @@
 // Which triangles and vertices of a surface the camera sees.
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include "pliant/render/renderer.h"
 
 namespace pliant::render {
@@ -96,6 +98,34 @@ TEST(RenderVisibility, OtherDrawablesOcclude) {
   vis = renderer.RenderVisibility(scene, camera, 0);
   EXPECT_FALSE(vis.vertices[7]);  // (h, h, h) hidden by the second sphere
   EXPECT_TRUE(vis.vertices[1]);
+}
+
+TEST(RenderVisibility, ReusedOutputEqualsAFreshRender) {
+  // The loop form keeps its buffers: after renders of other views (other images, another
+  // mesh size) it must give exactly what a fresh render gives.
+  Scene cube;
+  cube.surfaces.push_back(MakeCube(0.05));
+  Scene two = cube;
+  two.surfaces.push_back(MakeCube(0.02));
+  const Camera front =
+      Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.5, 0, 0), Eigen::Vector3d::Zero());
+  const Camera below = Camera::LookAt(MakeIntrinsics(), Eigen::Vector3d(0.01, 0.02, -0.6),
+                                      Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitY());
+  Renderer renderer;
+  Visibility reused;
+  for (const auto& [scene, camera, index] :
+       {std::tuple{&cube, &front, 0}, std::tuple{&two, &below, 1}, std::tuple{&cube, &below, 0},
+        std::tuple{&two, &front, 0}}) {
+    renderer.RenderVisibility(*scene, *camera, index, {}, &reused);
+    Renderer fresh_renderer;
+    const Visibility fresh = fresh_renderer.RenderVisibility(*scene, *camera, index);
+    EXPECT_EQ(reused.triangles, fresh.triangles);
+    EXPECT_EQ(reused.triangle_pixels, fresh.triangle_pixels);
+    EXPECT_EQ(reused.vertices, fresh.vertices);
+    EXPECT_EQ(reused.triangle_at_pixel, fresh.triangle_at_pixel);
+    EXPECT_EQ(reused.depth.metres, fresh.depth.metres);
+    EXPECT_EQ(reused.depth.width, fresh.depth.width);
+  }
 }
 
 TEST(RenderVisibility, BadSurfaceIndex) {

@@ -83,6 +83,10 @@ class Renderer {
   /// Visibility of scene.surfaces[surface_index] (throws core::InputError if out of range).
   Visibility RenderVisibility(const Scene& scene, const Camera& camera, std::size_t surface_index,
                               const VisibilityOptions& options = {});
+  /// The same into `out`, reusing its buffers and the renderer's read-back scratch (no
+  /// allocation once the sizes are reached): for renders in a loop.
+  void RenderVisibility(const Scene& scene, const Camera& camera, std::size_t surface_index,
+                        const VisibilityOptions& options, Visibility* out);
 
   /// GL_RENDERER and GL_VERSION of the context, e.g. "llvmpipe (LLVM 15.0.6, 256 bits), 4.5
   /// (Core Profile) Mesa 22.3.6"; worth logging beside reference images.
