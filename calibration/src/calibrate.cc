@@ -152,6 +152,16 @@ class RefinedSurface {
 
 // The boundary triangles with a vertex flagged: the surface a cloud point may lie on (a
 // silhouette triangle is partly in the cloud).
+double MedianEdgeLength(const std::vector<Eigen::Vector3d>& x,
+                        const std::vector<fem::Triangle>& triangles) {
+  std::vector<double> edges;
+  for (const auto& t : triangles)
+    for (int c = 0; c < 3; ++c) edges.push_back((x[t[c]] - x[t[(c + 1) % 3]]).norm());
+  if (edges.empty()) return 1.0;
+  std::nth_element(edges.begin(), edges.begin() + edges.size() / 2, edges.end());
+  return edges[edges.size() / 2];
+}
+
 std::vector<bool> TrianglesSeen(const std::vector<fem::Triangle>& boundary,
                                 const std::vector<bool>& vertices) {
   std::vector<bool> seen(boundary.size());
@@ -401,7 +411,19 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
 
   // 3. Scenes, trees, visibility.
   std::vector<PointTree> trees;
-  for (int f : loaded) trees.emplace_back(filtered[f]);
+  // Per frame, the second term's distances, cached between evaluations (residuals.h): a skin
+  // of a quarter of the median surface edge keeps a few triangles per cloud point.
+  std::vector<CloudSurfaceDistance> cloud_distances;
+  const double skin = 0.25 * MedianEdgeLength(rec.mesh.points, boundary);
+  auto make_trees = [&] {
+    trees.clear();
+    cloud_distances.clear();
+    for (int f : loaded) {
+      trees.emplace_back(filtered[f]);
+      cloud_distances.emplace_back(boundary, skin, options.refine);
+    }
+  };
+  make_trees();
   // The frames are shared among the threads; each thread renders with its own context.
   fem::ThreadPool pool(std::min<int>(options.threads > 0
                                          ? options.threads
@@ -465,9 +487,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     if (options.point_to_plane) {
       // The second term's surface: every triangle with a vertex the camera may see (a
       // silhouette triangle is partly in the cloud).
-      const SurfaceDistance surface(s.positions, boundary, TrianglesSeen(boundary, loose),
-                                    options.refine);
-      last_res[k] = SurfaceChamferError(refined.Surface(s.positions, vis), surface, trees[k],
+      last_res[k] = SurfaceChamferError(refined.Surface(s.positions, vis), cloud_distances[k],
+                                        s.positions, TrianglesSeen(boundary, loose), trees[k],
                                         options.alpha);
     } else {
       last_res[k] = ChamferError(refined.Points(s.positions, vis),
@@ -567,8 +588,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       for (auto& c : filtered) c = Transform(ar.transform, c);
       result.cloud_to_model = ar.transform * result.cloud_to_model;
       result.noise_sigma = EstimateNoise(filtered[align_frame], samples);
-      trees.clear();
-      for (int f : loaded) trees.emplace_back(filtered[f]);
+      make_trees();
       make_views();
       NelderMeadOptions refit = options.optimizer;
       refit.centres = {result.optimizer.u};

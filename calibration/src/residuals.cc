@@ -3,7 +3,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
+#include <optional>
 #include <nanoflann.hpp>
 
 #include "pliant/core/error.h"
@@ -158,6 +160,7 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
 struct SurfaceDistance::Impl {
   std::vector<Eigen::Vector3d> corners;  // 3 per flagged triangle
   std::vector<int> owner;                // triangle (0..n-1 of the flagged) of each sample
+  std::vector<int> original;             // index in the constructor's triangles, per flagged
   double reach = 0;                      // r_max: every triangle point is this near a sample
   PointTree samples{std::vector<Eigen::Vector3d>{}};
   mutable std::vector<std::pair<std::size_t, double>> found;
@@ -178,6 +181,7 @@ SurfaceDistance::SurfaceDistance(const std::vector<Eigen::Vector3d>& x,
     const Eigen::Vector3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
     const int id = static_cast<int>(impl_->corners.size() / 3);
     impl_->corners.insert(impl_->corners.end(), {a, b, c});
+    impl_->original.push_back(static_cast<int>(f));
     // The k-subdivision's vertices: each sub-triangle has edges of at most L / k, and a point
     // of a triangle is within (longest edge) / sqrt(3) of one of its vertices.
     const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
@@ -234,16 +238,148 @@ double SurfaceDistance::SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3
   return best;
 }
 
-ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
-                                  const SurfaceDistance& model_surface, const PointTree& cloud,
-                                  double alpha) {
+void SurfaceDistance::TrianglesWithin(const Eigen::Vector3d& q, double radius,
+                                      std::vector<int>* out) const {
+  out->clear();
+  if (empty() || !(radius >= 0)) return;
+  const double search = radius + impl_->reach;
+  impl_->samples.WithinRadius(q, search * search, &impl_->found);
+  const int stamp = ++impl_->stamp;
+  for (const auto& [index, unused] : impl_->found) {
+    const int t = impl_->owner[index];
+    if (impl_->seen[t] == stamp) continue;
+    impl_->seen[t] = stamp;
+    const Eigen::Vector3d p = ClosestPointOnTriangle(q, impl_->corners[3 * t],
+                                                     impl_->corners[3 * t + 1],
+                                                     impl_->corners[3 * t + 2]);
+    if ((p - q).squaredNorm() <= radius * radius) out->push_back(impl_->original[t]);
+  }
+}
+
+struct CloudSurfaceDistance::Impl {
+  std::vector<fem::Triangle> triangles;
+  std::vector<int> vertices;  // the vertices of the triangles, once each
+  double skin = 0;
+  int samples_per_edge = 4;
+  bool built = false, have_previous = false;
+  std::vector<Eigen::Vector3d> reference, previous;  // shapes of the last build, last call
+  std::size_t cloud_size = 0;
+  std::vector<int> start, list;  // CSR: the listed triangles of each cloud point
+  std::vector<double> radius;    // R of each cloud point (m)
+  std::vector<int> within;
+  Stats stats;
+
+  double Motion(const std::vector<Eigen::Vector3d>& x,
+                const std::vector<Eigen::Vector3d>& from) const {
+    double m2 = 0;
+    for (int v : vertices) m2 = std::max(m2, (x[v] - from[v]).squaredNorm());
+    return std::sqrt(m2);
+  }
+
+  double Distance2(const Eigen::Vector3d& q, const std::vector<Eigen::Vector3d>& x, int f) const {
+    const fem::Triangle& t = triangles[f];
+    return (ClosestPointOnTriangle(q, x[t[0]], x[t[1]], x[t[2]]) - q).squaredNorm();
+  }
+
+  void Build(const std::vector<Eigen::Vector3d>& x, const SurfaceDistance& flagged,
+             const std::vector<Eigen::Vector3d>& cloud, std::vector<double>* d2) {
+    const SurfaceDistance all(x, triangles, std::vector<bool>(triangles.size(), true),
+                              samples_per_edge);
+    start.assign(1, 0);
+    list.clear();
+    radius.resize(cloud.size());
+    for (std::size_t j = 0; j < cloud.size(); ++j) {
+      (*d2)[j] = flagged.SquaredDistance(cloud[j]);
+      radius[j] = std::sqrt((*d2)[j]) + skin;
+      all.TrianglesWithin(cloud[j], radius[j], &within);
+      list.insert(list.end(), within.begin(), within.end());
+      start.push_back(static_cast<int>(list.size()));
+    }
+    reference = x;
+    cloud_size = cloud.size();
+    built = true;
+    ++stats.builds;
+  }
+};
+
+CloudSurfaceDistance::CloudSurfaceDistance(std::vector<fem::Triangle> triangles, double skin,
+                                           int samples_per_edge)
+    : impl_(std::make_unique<Impl>()) {
+  PLIANT_ASSERT(skin > 0, "CloudSurfaceDistance: the skin must be positive");
+  impl_->triangles = std::move(triangles);
+  impl_->skin = skin;
+  impl_->samples_per_edge = samples_per_edge;
+  for (const auto& t : impl_->triangles) impl_->vertices.insert(impl_->vertices.end(), t.begin(), t.end());
+  std::sort(impl_->vertices.begin(), impl_->vertices.end());
+  impl_->vertices.erase(std::unique(impl_->vertices.begin(), impl_->vertices.end()),
+                        impl_->vertices.end());
+}
+CloudSurfaceDistance::~CloudSurfaceDistance() = default;
+CloudSurfaceDistance::CloudSurfaceDistance(CloudSurfaceDistance&&) noexcept = default;
+CloudSurfaceDistance& CloudSurfaceDistance::operator=(CloudSurfaceDistance&&) noexcept = default;
+const CloudSurfaceDistance::Stats& CloudSurfaceDistance::stats() const { return impl_->stats; }
+
+void CloudSurfaceDistance::SquaredDistances(const std::vector<Eigen::Vector3d>& x,
+                                            const std::vector<bool>& use,
+                                            const std::vector<Eigen::Vector3d>& cloud,
+                                            std::vector<double>* d2) {
+  Impl& m = *impl_;
+  PLIANT_ASSERT(use.size() == m.triangles.size(), "one flag per triangle");
+  PLIANT_ASSERT(!m.built || cloud.size() == m.cloud_size, "CloudSurfaceDistance: another cloud");
+  ++m.stats.calls;
+  d2->resize(cloud.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  const double moved = m.built ? m.Motion(x, m.reference) : inf;
+  const double step = m.have_previous ? m.Motion(x, m.previous) : inf;
+  m.previous = x;
+  m.have_previous = true;
+  std::optional<SurfaceDistance> flagged;  // built only when needed
+  auto full = [&]() -> const SurfaceDistance& {
+    if (!flagged) flagged.emplace(x, m.triangles, use, m.samples_per_edge);
+    return *flagged;
+  };
+  if (m.built && moved <= 0.5 * m.skin) {
+    std::vector<std::size_t> failed;
+    for (std::size_t j = 0; j < cloud.size(); ++j) {
+      double best = inf;
+      for (int k = m.start[j]; k < m.start[j + 1]; ++k)
+        if (use[m.list[k]]) best = std::min(best, m.Distance2(cloud[j], x, m.list[k]));
+      const double bound = m.radius[j] - moved;
+      if (bound > 0 && best <= bound * bound) {
+        (*d2)[j] = best;
+      } else {
+        failed.push_back(j);
+      }
+    }
+    if (failed.size() * 20 <= cloud.size()) {  // at most 5 %: those by a full query
+      for (std::size_t j : failed) (*d2)[j] = full().SquaredDistance(cloud[j]);
+      m.stats.listed += static_cast<long>(cloud.size() - failed.size());
+      m.stats.fallbacks += static_cast<long>(failed.size());
+      return;
+    }
+  }
+  if (step <= 0.25 * m.skin) {  // the shapes have settled: lists will pay
+    m.Build(x, full(), cloud, d2);
+    return;
+  }
+  m.built = false;
+  ++m.stats.plain_calls;
+  for (std::size_t j = 0; j < cloud.size(); ++j) (*d2)[j] = full().SquaredDistance(cloud[j]);
+}
+
+namespace {
+
+// Eq. (4) with the first term point to plane (see SurfaceChamferError) and the second term's
+// squared distances given.
+ChamferResult SurfaceChamfer(const SurfacePoints& model_x, const PointTree& cloud, double alpha,
+                             const std::function<void(std::vector<double>*)>& cloud_d2) {
   PLIANT_ASSERT(model_x.normal_start.size() == model_x.points.size() + 1,
                 "SurfacePoints: one normal range per point");
   ChamferResult r;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   r.n_visible = model_x.size();
   r.n_cloud = static_cast<int>(cloud.points().size());
-  if (model_x.points.empty() || model_surface.empty() || cloud.empty()) {
+  if (model_x.points.empty() || !cloud_d2 || cloud.empty()) {
     r.error = std::numeric_limits<double>::infinity();
     r.vertex_residual.assign(model_x.points.size(), nan);
     r.cloud_residual.assign(cloud.points().size(), nan);
@@ -260,17 +396,42 @@ ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
     sx += d * d;
     r.vertex_residual[i] = d;
   }
+  std::vector<double> d2;
+  cloud_d2(&d2);
   double sy = 0;
   r.cloud_residual.resize(cloud.points().size());
   for (std::size_t j = 0; j < cloud.points().size(); ++j) {
-    const double d2 = model_surface.SquaredDistance(cloud.points()[j]);
-    sy += d2;
-    r.cloud_residual[j] = std::sqrt(d2);
+    sy += d2[j];
+    r.cloud_residual[j] = std::sqrt(d2[j]);
   }
   r.term_x = sx / r.n_visible;
   r.term_y = sy / r.n_cloud;
   r.error = r.term_x + alpha * r.term_y;
   return r;
+}
+
+}  // namespace
+
+ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
+                                  const SurfaceDistance& model_surface, const PointTree& cloud,
+                                  double alpha) {
+  if (model_surface.empty()) return SurfaceChamfer(model_x, cloud, alpha, nullptr);
+  return SurfaceChamfer(model_x, cloud, alpha, [&](std::vector<double>* d2) {
+    d2->resize(cloud.points().size());
+    for (std::size_t j = 0; j < d2->size(); ++j)
+      (*d2)[j] = model_surface.SquaredDistance(cloud.points()[j]);
+  });
+}
+
+ChamferResult SurfaceChamferError(const SurfacePoints& model_x, CloudSurfaceDistance& distances,
+                                  const std::vector<Eigen::Vector3d>& x,
+                                  const std::vector<bool>& use, const PointTree& cloud,
+                                  double alpha) {
+  if (std::find(use.begin(), use.end(), true) == use.end())
+    return SurfaceChamfer(model_x, cloud, alpha, nullptr);
+  return SurfaceChamfer(model_x, cloud, alpha, [&](std::vector<double>* d2) {
+    distances.SquaredDistances(x, use, cloud.points(), d2);
+  });
 }
 
 }  // namespace pliant::calibration

@@ -191,6 +191,51 @@ TEST(SurfaceDistance, MatchesBruteForceOverEveryTriangle) {
   }
 }
 
+TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChange) {
+  // A calibration-like sequence: large steps (plain queries), then ever smaller ones (lists
+  // built and reused), a jump (lists dropped), flags that change on the way. Every call must
+  // give SurfaceDistance's values exactly, and the lists must have answered most queries.
+  std::mt19937 rng(11);
+  std::vector<Eigen::Vector3d> rest;
+  std::vector<fem::Triangle> tris;
+  BumpySphere(rng, &rest, &tris);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::vector<Eigen::Vector3d> cloud(3000);
+  for (auto& q : cloud) {  // near the surface, some inside, a few far
+    const Eigen::Vector3d dir = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    q = dir * (0.05 + 0.004 * g(rng)) * (std::uniform_int_distribution<int>(0, 30)(rng) ? 1 : 3);
+  }
+  // Edge ~0.01 (a 2-level icosphere of radius 0.05): skin 0.0025.
+  CloudSurfaceDistance cache(tris, 0.0025, 4);
+  std::vector<Eigen::Vector3d> mode(rest.size());  // a smooth deformation mode
+  for (std::size_t i = 0; i < rest.size(); ++i)
+    mode[i] = Eigen::Vector3d(std::sin(40 * rest[i].y()), std::cos(30 * rest[i].z()),
+                              std::sin(50 * rest[i].x()));
+  const std::vector<double> amplitudes = {0.02,  -0.01, 0.005, 0.004,  0.0041, 0.00405, 0.00404,
+                                          0.004, 0.0039, 0.0039, -0.015, 0.001, 0.0011, 0.00105};
+  std::vector<double> d2;
+  for (std::size_t call = 0; call < amplitudes.size(); ++call) {
+    std::vector<Eigen::Vector3d> x(rest.size());
+    for (std::size_t i = 0; i < rest.size(); ++i) x[i] = rest[i] + amplitudes[call] * mode[i];
+    // Holes that move (1/11 of the triangles, other ones each call; from call 6 on 2 % more at
+    // random): points lose their listed nearest triangle and need the certificate.
+    std::vector<bool> use(tris.size());
+    std::bernoulli_distribution off(call >= 6 ? 0.02 : 0.0);
+    for (std::size_t f = 0; f < tris.size(); ++f) use[f] = f % 11 != call % 11 && !off(rng);
+    cache.SquaredDistances(x, use, cloud, &d2);
+    const SurfaceDistance full(x, tris, use, 4);
+    ASSERT_EQ(d2.size(), cloud.size());
+    for (std::size_t j = 0; j < cloud.size(); ++j)
+      ASSERT_EQ(d2[j], full.SquaredDistance(cloud[j])) << "call " << call << " point " << j;
+  }
+  const auto& st = cache.stats();
+  EXPECT_EQ(st.calls, static_cast<long>(amplitudes.size()));
+  EXPECT_GE(st.plain_calls, 3);  // the large steps
+  EXPECT_GE(st.builds, 2);       // settled twice
+  EXPECT_GT(st.listed, 5L * static_cast<long>(cloud.size()));
+  EXPECT_LT(st.fallbacks, st.listed / 5);
+}
+
 TEST(SurfaceChamferError, VanishesForACloudOnTheSurfaceAndMatchesBruteForce) {
   // A cloud sampled on the model's own facets: both terms are 0 whatever the sampling
   // (the point-set distances of eq. (4) are not).

@@ -85,6 +85,50 @@ class SurfaceDistance {
   /// triangle). The surface must not be empty.
   double SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3d* closest = nullptr,
                          Eigen::Vector3d* normal = nullptr) const;
+  /// Every flagged triangle at most `radius` (m) from q, as indices into the constructor's
+  /// `triangles`, unsorted.
+  void TrianglesWithin(const Eigen::Vector3d& q, double radius, std::vector<int>* out) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The second term's distances for one fixed cloud to a surface that moves a little between
+/// calls (a frame's simulated mesh during a calibration): exact, the values of
+/// SurfaceDistance, at a fraction of its cost once the optimiser has settled. A Verlet
+/// neighbour list [Verlet 1967, as molecular dynamics keeps its pair lists]: each cloud point
+/// keeps every triangle (flagged or not) within R = d + skin of it at a reference shape, d its
+/// distance then. No vertex has since moved more than D, so no unlisted triangle is nearer
+/// than R - D: a listed, flagged triangle at distance <= R - D is the exact answer. A point
+/// without that certificate is answered by a full SurfaceDistance query; the lists are
+/// rebuilt when the shape has moved more than skin / 2, or many points lack it, and only
+/// once successive shapes lie within skin / 4 of each other (while the optimiser still takes
+/// large steps, every call is a plain SurfaceDistance query).
+class CloudSurfaceDistance {
+ public:
+  /// The surface's triangles (indices into the positions of each call), the skin (m, > 0)
+  /// and SurfaceDistance's samples_per_edge.
+  CloudSurfaceDistance(std::vector<fem::Triangle> triangles, double skin,
+                       int samples_per_edge = 4);
+  ~CloudSurfaceDistance();
+  CloudSurfaceDistance(CloudSurfaceDistance&&) noexcept;
+  CloudSurfaceDistance& operator=(CloudSurfaceDistance&&) noexcept;
+  /// Squared distances (m^2) from each cloud point to the union of the `use`-flagged
+  /// triangles at positions x; equal to SurfaceDistance(x, triangles, use).SquaredDistance.
+  /// The cloud must be the same at every call. At least one triangle must be flagged.
+  void SquaredDistances(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& use,
+                        const std::vector<Eigen::Vector3d>& cloud, std::vector<double>* d2);
+
+  /// Counters since construction.
+  struct Stats {
+    long calls = 0;
+    long builds = 0;        ///< list (re)builds
+    long plain_calls = 0;   ///< calls answered by SurfaceDistance alone
+    long listed = 0;        ///< point queries answered from the lists
+    long fallbacks = 0;     ///< point queries without a certificate (full query)
+  };
+  const Stats& stats() const;
 
  private:
   struct Impl;
@@ -125,6 +169,13 @@ struct SurfacePoints {
 /// the exact distances.
 ChamferResult SurfaceChamferError(const SurfacePoints& model_x,
                                   const SurfaceDistance& model_surface, const PointTree& cloud,
+                                  double alpha);
+
+/// The same with the second term's distances from `distances` (to the `use`-flagged
+/// triangles at positions x; no flagged triangle: e = +infinity).
+ChamferResult SurfaceChamferError(const SurfacePoints& model_x, CloudSurfaceDistance& distances,
+                                  const std::vector<Eigen::Vector3d>& x,
+                                  const std::vector<bool>& use, const PointTree& cloud,
                                   double alpha);
 
 }  // namespace pliant::calibration
