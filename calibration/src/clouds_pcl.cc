@@ -11,13 +11,16 @@
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/io/ply_io.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/icp.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
+#include <pcl/search/kdtree.h>
 #include <pcl/segmentation/sac_segmentation.h>
+
+#include <nanoflann.hpp>
+#include <memory>
 
 #include "pliant/calibration/clouds.h"
 #include "pliant/core/error.h"
@@ -27,6 +30,75 @@ namespace pliant::calibration {
 namespace {
 
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// PCL's kd-tree (FLANN) opens an OpenMP parallel region for every query, and libgomp ends each
+// region with a futex wake, a system call, even on one thread: the 40 ICP iterations over 24k
+// points made ~1M of them. The same exact search on nanoflann [Blanco & Rai 2014], behind PCL's
+// search interface so that PCL's ICP uses it too (its statistical outlier removal keeps its own
+// searcher private).
+class NanoflannSearch final : public pcl::search::KdTree<pcl::PointXYZ> {
+ public:
+  NanoflannSearch() : pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/true) {}
+
+  void setInputCloud(const PointCloudConstPtr& cloud,
+                     const IndicesConstPtr& indices = IndicesConstPtr()) override {
+    PLIANT_ASSERT(indices == nullptr, "NanoflannSearch: index subsets are not supported");
+    input_ = cloud;
+    indices_ = indices;
+    adaptor_.cloud = cloud.get();
+    index_ = std::make_unique<Index>(3, adaptor_, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+    index_->buildIndex();
+  }
+
+  int nearestKSearch(const pcl::PointXYZ& point, int k, pcl::Indices& k_indices,
+                     std::vector<float>& k_sqr_distances) const override {
+    const std::size_t n = std::min<std::size_t>(k > 0 ? k : 0, input_ ? input_->size() : 0);
+    k_indices.clear();
+    k_sqr_distances.clear();
+    if (n == 0) return 0;
+    std::vector<std::size_t> found(n);
+    k_sqr_distances.resize(n);
+    nanoflann::KNNResultSet<float, std::size_t> result(n);
+    result.init(found.data(), k_sqr_distances.data());
+    index_->findNeighbors(result, point.data, nanoflann::SearchParams());
+    const std::size_t m = result.size();
+    k_sqr_distances.resize(m);
+    k_indices.assign(found.begin(), found.begin() + m);
+    return static_cast<int>(m);
+  }
+
+  int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
+                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
+    std::vector<std::pair<std::size_t, float>> found;
+    nanoflann::SearchParams params;
+    params.sorted = true;
+    const float r = static_cast<float>(radius);
+    index_->radiusSearch(point.data, r * r, found, params);
+    if (max_nn > 0 && found.size() > max_nn) found.resize(max_nn);
+    k_indices.resize(found.size());
+    k_sqr_distances.resize(found.size());
+    for (std::size_t i = 0; i < found.size(); ++i) {
+      k_indices[i] = static_cast<pcl::index_t>(found[i].first);
+      k_sqr_distances[i] = found[i].second;
+    }
+    return static_cast<int>(found.size());
+  }
+
+ private:
+  struct Adaptor {
+    const PclCloud* cloud = nullptr;
+    std::size_t kdtree_get_point_count() const { return cloud->size(); }
+    float kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*cloud)[i].data[dim]; }
+    template <class Box>
+    bool kdtree_get_bbox(Box&) const {
+      return false;
+    }
+  };
+  using Index = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, Adaptor>,
+                                                    Adaptor, 3, std::size_t>;
+  Adaptor adaptor_;
+  std::unique_ptr<Index> index_;
+};
 
 PclCloud::Ptr ToPcl(const Cloud& cloud) {
   PclCloud::Ptr out(new PclCloud);
@@ -41,7 +113,7 @@ PclCloud::Ptr ToPcl(const Cloud& cloud) {
 // eigenvalue of the neighbourhood covariance; sign arbitrary, which point-to-plane ignores) and
 // the surface variation lambda_0 / (lambda_0 + lambda_1 + lambda_2) [Pauly 2002]: ~0 on a smooth
 // surface, ~0.1 and more where the neighbourhood straddles an edge.
-void PcaNormals(const Cloud& points, const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, int k,
+void PcaNormals(const Cloud& points, const NanoflannSearch& tree, int k,
                 std::vector<Vec3>* normals, std::vector<double>* variation) {
   normals->assign(points.size(), Vec3::UnitZ());
   variation->assign(points.size(), 1.0);
@@ -259,6 +331,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   CountingIcp<pcl::PointXYZ> icp;
   icp.setInputSource(src_pcl);
   icp.setInputTarget(tgt_pcl);
+  icp.setSearchMethodTarget(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new NanoflannSearch));
   icp.setMaxCorrespondenceDistance(o.max_correspondence_distance);
   icp.setMaximumIterations(o.max_iterations);
   icp.setTransformationEpsilon(o.transformation_epsilon);
@@ -284,7 +357,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   //    the directions the shape does not observe (rotation about a cylinder's axis) instead of
   //    letting them drift; it is 1e-3 of the data's weight, so observed directions move ~1 %
   //    of the misregistration at most (0.03 deg of 3 deg on the box test).
-  pcl::KdTreeFLANN<pcl::PointXYZ> full_tree;
+  NanoflannSearch full_tree;
   full_tree.setInputCloud(tgt_pcl);
   std::vector<Vec3> normals;
   std::vector<double> variation;
@@ -299,7 +372,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
     }
   if (planes_p.size() < 3) return result;
   PclCloud::Ptr planes_pcl = ToPcl(planes_p);
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  NanoflannSearch tree;
   tree.setInputCloud(planes_pcl);
   double L2 = 0;  // mean squared radius of the target: the rotation prior's length scale
   for (const Vec3& p : tgt) L2 += p.squaredNorm();
@@ -311,7 +384,7 @@ IcpResult AlignRigid(const Cloud& cloud, const Cloud& target, const IcpOptions& 
   std::vector<Vec3> src_normals;
   std::vector<double> src_variation;
   {
-    pcl::KdTreeFLANN<pcl::PointXYZ> src_tree;
+    NanoflannSearch src_tree;
     src_tree.setInputCloud(src_pcl);
     PcaNormals(src, src_tree, 20, &src_normals, &src_variation);
   }
@@ -411,7 +484,7 @@ double EstimateNoise(const Cloud& cloud, const Cloud& surface_samples) {
   Cloud s(surface_samples.size());
   for (std::size_t i = 0; i < s.size(); ++i) s[i] = surface_samples[i] - c;
   PclCloud::Ptr pts = ToPcl(s);
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  NanoflannSearch tree;
   tree.setInputCloud(pts);
   // Signed distance of each cloud point to the plane fitted (PCA) to its 10 nearest samples.
   std::vector<double> d;
