@@ -30,8 +30,8 @@ struct CalibrateArgs {
   double alpha = 1.0;
   int starts = 3;
   int max_evaluations = 200;
-  double xtol = 1e-4;
-  double ftol = 1e-7;
+  double xtol = calibration::NelderMeadOptions{}.xtol_abs;
+  double ftol = calibration::NelderMeadOptions{}.ftol_rel;
   double voxel = 0.0;
   bool no_align = false;
   std::string refine_alignment = "none";
@@ -185,8 +185,10 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)");
   cmd->add_option("--starts", args->starts, "Starting simplexes");
   cmd->add_option("--max-evals", args->max_evaluations, "Objective calls per start at most");
-  cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)");
-  cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction");
+  cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)")
+      ->capture_default_str();
+  cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction")
+      ->capture_default_str();
   cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
   cmd->add_option("--refine", args->refine,
                   "X_V: visible surface subdivided k times (1: the visible vertices, the paper)");

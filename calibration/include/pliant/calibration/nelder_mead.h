@@ -21,8 +21,12 @@ namespace pliant::calibration {
 struct NelderMeadOptions {
   int starts = 3;                 ///< starting simplexes (Latin-hypercube spread centres)
   double initial_step = 0.15;     ///< initial simplex edge, unit-cube units
-  double xtol_abs = 1e-4;         ///< stop when a step moves every coordinate less (unit cube)
-  double ftol_rel = 1e-7;         ///< or when the value changes by less than this fraction
+  /// Stop when a step moves every coordinate less than this (unit cube), or the value changes
+  /// by less than ftol_rel of itself. 1e-3 is 5e-4 in nu, a tenth of the statistical sigma of
+  /// the synthetic recordings' nu (docs/calibration.md): tighter tolerances (1e-4, 1e-7) cost
+  /// 20 % more evaluations and moved the 10 synthetic fits by 0.1 % in E, 0.0007 in nu.
+  double xtol_abs = 1e-3;
+  double ftol_rel = 1e-6;
   int max_evaluations = 200;      ///< per start
   /// Explicit starting centres (unit cube); empty: StartingPoints(dimension, starts). When
   /// given, `starts` is their number.
