@@ -331,31 +331,20 @@ Mat3 InvertibleRotation(const Mat3& f, bool* inverted) {
 TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
     : num_nodes_(static_cast<int>(mesh.points.size())), method_(p.method) {
   const core::SourceLocation here{};
-  PLIANT_CHECK_INPUT(p.poisson_ratio > -1 && p.poisson_ratio < 0.5, here,
-                     "TetrahedronFEMForceField: poissonRatio = ", p.poisson_ratio,
-                     " must be in (-1, 0.5)");
   PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), here,
                      "TetrahedronFEMForceField: mesh has no "
                      "tetrahedra");
   const size_t nt = mesh.tetrahedra.size();
-  PLIANT_CHECK_INPUT(p.element_young_modulus.empty() || p.element_young_modulus.size() == nt, here,
-                     "TetrahedronFEMForceField: youngModulus has ", p.element_young_modulus.size(),
-                     " values, expected 1 or ", nt, " (one per tetrahedron)");
+  CheckMaterial(p, nt);
   rest_.resize(3 * num_nodes_);
   for (int i = 0; i < num_nodes_; ++i) rest_.segment<3>(3 * i) = mesh.points[i];
   elements_.resize(nt);
-  const double nu = p.poisson_ratio;
   for (size_t e = 0; e < nt; ++e) {
     const Tetra& t = mesh.tetrahedra[e];
     for (int a = 0; a < 4; ++a) {
       PLIANT_CHECK_INPUT(t[a] >= 0 && t[a] < num_nodes_, here, "tetrahedron ", e, ": node index ",
                          t[a], " out of range [0, ", num_nodes_, ")");
     }
-    const double young =
-        p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
-    PLIANT_CHECK_INPUT(young > 0 && std::isfinite(young), here,
-                       "TetrahedronFEMForceField: youngModulus = ", young, " (tetrahedron ", e,
-                       ") must be positive");
     const Vec3& x0 = mesh.points[t[0]];
     Mat3 dm;
     dm << mesh.points[t[1]] - x0, mesh.points[t[2]] - x0, mesh.points[t[3]] - x0;
@@ -368,8 +357,6 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
     el.nodes = t;
     el.dm_inv = dm.inverse();
     el.volume = det / 6;
-    el.lambda = young * nu / ((1 + nu) * (1 - 2 * nu));
-    el.mu = young / (2 * (1 + nu));
     if (!EdgeFrame(dm.col(0), dm.col(1), &el.rest_frame)) el.rest_frame.setIdentity();
   }
   if (method_ == FemMethod::kLarge) {
@@ -393,15 +380,55 @@ TetrahedronFem::TetrahedronFem(const TetMesh& mesh, const TetFemParameters& p)
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) le.rest[3 * r + c] = el.rest_frame(r, c);
       le.volume = el.volume;
-      le.lambda_v = el.lambda * el.volume;
-      le.mu_v = el.mu * el.volume;
       le.nodes = el.nodes;
       le.order = SortedOrder(el.nodes);
-      const Grad g = Gradients(el);
-      for (int k = 0; k < 10; ++k)
-        le.gg[k] = le.mu_v * g.col(le.order[kPairI[k]]).dot(g.col(le.order[kPairJ[k]]));
     }
   }
+  ApplyMaterial(p);
+}
+
+void TetrahedronFem::CheckMaterial(const TetFemParameters& p, std::size_t num_elements) {
+  const core::SourceLocation here{};
+  PLIANT_CHECK_INPUT(p.poisson_ratio > -1 && p.poisson_ratio < 0.5, here,
+                     "TetrahedronFEMForceField: poissonRatio = ", p.poisson_ratio,
+                     " must be in (-1, 0.5)");
+  PLIANT_CHECK_INPUT(p.element_young_modulus.empty() ||
+                         p.element_young_modulus.size() == num_elements,
+                     here, "TetrahedronFEMForceField: youngModulus has ",
+                     p.element_young_modulus.size(), " values, expected 1 or ", num_elements,
+                     " (one per tetrahedron)");
+  for (std::size_t e = 0; e < (p.element_young_modulus.empty() ? 1 : num_elements); ++e) {
+    const double young =
+        p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
+    PLIANT_CHECK_INPUT(young > 0 && std::isfinite(young), here,
+                       "TetrahedronFEMForceField: youngModulus = ", young, " (tetrahedron ", e,
+                       ") must be positive");
+  }
+}
+
+void TetrahedronFem::ApplyMaterial(const TetFemParameters& p) {
+  const double nu = p.poisson_ratio;
+  for (std::size_t e = 0; e < elements_.size(); ++e) {
+    TetElement& el = elements_[e];
+    const double young =
+        p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
+    el.lambda = young * nu / ((1 + nu) * (1 - 2 * nu));
+    el.mu = young / (2 * (1 + nu));
+    if (method_ != FemMethod::kLarge) continue;
+    LargeElement& le = large_[e];
+    le.lambda_v = el.lambda * el.volume;
+    le.mu_v = el.mu * el.volume;
+    const Grad g = Gradients(el);
+    for (int k = 0; k < 10; ++k)
+      le.gg[k] = le.mu_v * g.col(le.order[kPairI[k]]).dot(g.col(le.order[kPairJ[k]]));
+  }
+}
+
+void TetrahedronFem::SetMaterial(const TetFemParameters& p) {
+  PLIANT_CHECK_INPUT(p.method == method_, core::SourceLocation{},
+                     "TetrahedronFEMForceField: SetMaterial cannot change the method");
+  CheckMaterial(p, elements_.size());
+  ApplyMaterial(p);
 }
 
 // The large element in its frames (see LargeElement): returns 1 if inverted, 0 if not, -1

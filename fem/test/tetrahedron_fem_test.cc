@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <tuple>
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -193,6 +195,44 @@ TEST(TetrahedronFem, MatrixFreeProductEqualsAssembled) {
     fem.AddStiffnessProduct(d, 2.0, dx, z);
     EXPECT_LT((y - z).norm(), 1e-12 * y.norm()) << FemMethodName(m);
     EXPECT_LT((k.ToDense() * dx - y).norm(), 1e-12 * y.norm());
+  }
+}
+
+TEST(TetrahedronFem, SetMaterialEqualsANewForceField) {
+  // Forces, energy and both tangents after SetMaterial equal those of a force field built with
+  // the new material, bit for bit, for every method and with per-element moduli; bad values
+  // are refused and leave the old material in place.
+  const TetMesh mesh = MakeRegularGridTetMesh({4, 3, 3}, {0, 0, 0}, {1.5, 1, 1});
+  std::srand(3);
+  const Eigen::VectorXd x =
+      Map(mesh, Mat3::Identity(), Vec3::Zero()) + 0.05 * Eigen::VectorXd::Random(3 * 36);
+  auto evaluate = [&](const TetrahedronFem& fem) {
+    TetFemData d = fem.MakeData();
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
+    fem.AddForce(x, d, f);
+    BlockSparseMatrix k = BlockSparseMatrix::FromTetrahedra(fem.num_nodes(), mesh.tetrahedra);
+    fem.AddStiffness(d, TangentKind::kCorotational, 1.0, fem.ElementSlots(k), k);
+    const Eigen::MatrixXd corotational = k.ToDense();
+    k.SetZero();
+    fem.AddStiffness(d, TangentKind::kExact, 1.0, fem.ElementSlots(k), k);
+    return std::make_tuple(f, d.energy, corotational, k.ToDense());
+  };
+  for (FemMethod m : kAll) {
+    TetFemParameters after = Material(m, 3.7e4, 0.43);
+    for (std::size_t e = 0; e < mesh.tetrahedra.size(); ++e)
+      if (e % 3 == 0) after.element_young_modulus.push_back(1e4 + 100.0 * e);
+    if (!after.element_young_modulus.empty())
+      after.element_young_modulus.resize(mesh.tetrahedra.size(), 2e4);
+    TetrahedronFem fem(mesh, Material(m, 1e5, 0.2));
+    fem.SetMaterial(after);
+    EXPECT_TRUE(evaluate(fem) == evaluate(TetrahedronFem(mesh, after))) << FemMethodName(m);
+    const auto before_bad = evaluate(fem);
+    EXPECT_THROW(fem.SetMaterial(Material(m, 1e5, 0.5)), core::InputError);
+    EXPECT_THROW(fem.SetMaterial(Material(m, -1, 0.3)), core::InputError);
+    TetFemParameters other = after;
+    other.method = m == FemMethod::kLarge ? FemMethod::kPolar : FemMethod::kLarge;
+    EXPECT_THROW(fem.SetMaterial(other), core::InputError);
+    EXPECT_TRUE(evaluate(fem) == before_bad) << FemMethodName(m);
   }
 }
 

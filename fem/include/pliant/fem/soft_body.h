@@ -41,6 +41,8 @@ class SoftBody {
   void SetPointForces(std::vector<PointForce> forces);
   void SetGravity(const Vec3& gravity, bool enabled = true);  ///< m/s^2, acts through the mass
   void SetPlane(std::optional<PenaltyPlane> plane);
+  /// New moduli / Poisson ratio, same mesh and method (TetrahedronFem::SetMaterial).
+  void SetMaterial(const TetFemParameters& fem) { fem_.SetMaterial(fem); }
 
   int num_nodes() const { return fem_.num_nodes(); }
   int num_dofs() const { return 3 * fem_.num_nodes(); }

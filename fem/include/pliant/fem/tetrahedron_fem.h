@@ -117,6 +117,10 @@ class TetrahedronFem {
   /// Validates the mesh (indices, non-degenerate positively oriented tetrahedra) and the
   /// material; throws core::InputError naming the element or the value otherwise.
   TetrahedronFem(const TetMesh& mesh, const TetFemParameters& parameters);
+  /// New Young's moduli and Poisson ratio on the same mesh (parameters.method must be the
+  /// constructor's): the Lame coefficients and what depends on them, nothing else (no
+  /// geometry, no allocation). Validates as the constructor; on error nothing changes.
+  void SetMaterial(const TetFemParameters& parameters);
 
   int num_nodes() const { return num_nodes_; }
   int num_elements() const { return static_cast<int>(elements_.size()); }
@@ -183,6 +187,8 @@ class TetrahedronFem {
   template <bool kStiffness, class Sink>
   static int LargeElementForce(const LargeElement& el, const double* xp, double scale,
                                Mat3& rotation, Sink& sink, double& energy);
+  static void CheckMaterial(const TetFemParameters& parameters, std::size_t num_elements);
+  void ApplyMaterial(const TetFemParameters& parameters);  // after CheckMaterial
   int num_nodes_ = 0;
   FemMethod method_;
   std::vector<LargeElement> large_;  // method large only
