@@ -93,9 +93,24 @@ bool CalibrationSolver::ModelChanged() const {
   return false;
 }
 
+bool CalibrationSolver::OnlyMaterialChanged() const {
+  if (body_ == nullptr || newton_ == nullptr || node()->context_gravity() != gravity_) return false;
+  bool any = false;
+  for (const auto& [field, version] : watched_) {
+    if (field->version() == version) continue;
+    const bool material = field == &forceField->youngModulus ||
+                          field == &forceField->poissonRatio ||
+                          field == &forceField->youngModulusPerElement;
+    if (!material) return false;
+    any = true;
+  }
+  return any;
+}
+
 void CalibrationSolver::BwdInit() {
   Rebuild();
   rebuilds.set(0);
+  materialUpdates.set(0);
 }
 
 void CalibrationSolver::Rebuild() {
@@ -127,7 +142,13 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
   (void)context;
   if (ModelChanged()) {
     try {
-      Rebuild();
+      if (OnlyMaterialChanged()) {
+        body_->SetMaterial(forceField->Parameters());
+        Watch();
+        materialUpdates.set(materialUpdates.value() + 1);
+      } else {
+        Rebuild();
+      }
     } catch (const core::InputError& e) {
       status.set("bad_model");
       SetInvalid(std::string("model rebuild failed: ") + e.what());

@@ -125,7 +125,10 @@ TEST_F(PressSimulationTest, EqualsADirectNewtonSolveAndFollowsSetField) {
                                                          stiffness)),
             1e-6 * sag);
   auto* solver = scene.Find<CalibrationSolver>("object/solver");
-  EXPECT_EQ(solver->rebuilds.value(), 2);   // the first Step already saw 5000, 0.3
+  // The first Step saw the new displacementTolerance (a rebuild) with 5000, 0.3; the second
+  // change is of the material alone, applied in place (and equal to the direct solve above).
+  EXPECT_EQ(solver->rebuilds.value(), 1);
+  EXPECT_EQ(solver->materialUpdates.value(), 1);
   EXPECT_EQ(solver->analyses.value(), 1);   // the symbolic analysis was kept
   // Warm start: solving again without a change needs (almost) no Newton iteration.
   out = sim.Simulate();

@@ -18,7 +18,9 @@
 //    version of every parameter field of the components it links (force field, mass, loads,
 //    constraints, contact, topology) and of the gravity, and rebuilds the SoftBody when one
 //    changed (so Scene::SetField("object/fem.youngModulus", ...) is honoured, for any field of
-//    those components); the CHOLMOD symbolic analysis is kept across rebuilds (same pattern),
+//    those components; a change of the force field's youngModulus, poissonRatio or
+//    youngModulusPerElement alone is applied in place, SoftBody::SetMaterial, the common case
+//    of a calibration); the CHOLMOD symbolic analysis is kept across rebuilds (same pattern),
 //    and each solve starts from the last equilibrium in the MechanicalObject (warm start).
 //    A failed solve never throws: status says why and the component is marked invalid.
 #pragma once
@@ -79,6 +81,10 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, rebuilds, 0, "", "Output: model rebuilds after a parameter changed",
                .kind = core::FieldKind::kOutput);
+  PLIANT_FIELD(int, materialUpdates, 0, "",
+               "Output: changes of the force field's moduli / Poisson ratio only, applied to "
+               "the model in place (no rebuild)",
+               .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, analyses, 0, "", "Output: CHOLMOD symbolic analyses so far",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, factorizations, 0, "", "Output: CHOLMOD numeric factorisations so far",
@@ -90,6 +96,7 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
  private:
   void Watch();
   bool ModelChanged() const;
+  bool OnlyMaterialChanged() const;
   void Rebuild();
   std::vector<std::pair<const core::BaseField*, std::uint64_t>> watched_;
   fem::Vec3 gravity_ = fem::Vec3::Zero();
