@@ -1,7 +1,10 @@
 #include "pliant/fem/block_sparse_matrix.h"
 
 #include <algorithm>
+#include <cstdlib>
+#include <limits>
 
+#include "dot_chunks_internal.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/thread_pool.h"
 
@@ -198,15 +201,12 @@ void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) c
 
 double BlockDot(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   PLIANT_ASSERT(a.size() == b.size() && a.size() % 3 == 0);
-  const double* __restrict ap = a.data();
-  const double* __restrict bp = b.data();
-  double s0 = 0, s1 = 0, s2 = 0;
-  for (Eigen::Index k = 0; k < a.size(); k += 3) {
-    s0 += ap[k] * bp[k];
-    s1 += ap[k + 1] * bp[k + 1];
-    s2 += ap[k + 2] * bp[k + 2];
-  }
-  return (s0 + s1) + s2;
+  const int n_rows = static_cast<int>(a.size() / 3);
+  double sum = 0;
+  for (int c = 0; c < NumDotChunks(n_rows); ++c)
+    sum += internal::ChunkDot(a.data(), b.data(), internal::ChunkBegin(c),
+                              internal::ChunkEnd(c, n_rows));
+  return sum;
 }
 
 double BlockSparseMatrix::UpdateMultiplyDot(const Eigen::VectorXd& z, double beta,
@@ -232,25 +232,29 @@ double BlockSparseMatrix::UpdateMultiplyDot(const Eigen::VectorXd& z, double bet
           pv[3 * ready + c] = zv[3 * ready + c] + beta * pv[3 * ready + c];
     }
   };
-  double s0 = 0, s1 = 0, s2 = 0;
-  for (int i = 0; i < n_; ++i) {
-    const int begin = rs[i], end = rs[i + 1];
-    update_to(col[end - 1]);
-    const double* xi = pv + 3 * i;
-    const RowVector xr(xi);
-    RowSum sum;
-    BlockProduct<false>(v + 9 * static_cast<size_t>(begin), xi, xr, sum, nullptr);
-    for (int k = begin + 1; k < end; ++k) {
-      const int j = col[k];
-      BlockProduct<true>(v + 9 * static_cast<size_t>(k), pv + 3 * j, xr, sum, yv + 3 * j);
+  double dot = 0;  // BlockDot's chunked order
+  for (int c = 0; c < NumDotChunks(n_); ++c) {
+    double s0 = 0, s1 = 0, s2 = 0;
+    for (int i = internal::ChunkBegin(c); i < internal::ChunkEnd(c, n_); ++i) {
+      const int begin = rs[i], end = rs[i + 1];
+      update_to(col[end - 1]);
+      const double* xi = pv + 3 * i;
+      const RowVector xr(xi);
+      RowSum sum;
+      BlockProduct<false>(v + 9 * static_cast<size_t>(begin), xi, xr, sum, nullptr);
+      for (int k = begin + 1; k < end; ++k) {
+        const int j = col[k];
+        BlockProduct<true>(v + 9 * static_cast<size_t>(k), pv + 3 * j, xr, sum, yv + 3 * j);
+      }
+      double* yi = yv + 3 * i;
+      sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
+      s0 += xi[0] * yi[0];
+      s1 += xi[1] * yi[1];
+      s2 += xi[2] * yi[2];
     }
-    double* yi = yv + 3 * i;
-    sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
-    s0 += xi[0] * yi[0];
-    s1 += xi[1] * yi[1];
-    s2 += xi[2] * yi[2];
+    dot += (s0 + s1) + s2;
   }
-  return (s0 + s1) + s2;
+  return dot;
 }
 
 void BlockSparseMatrix::PlanThreads(int num_threads) {
@@ -258,11 +262,16 @@ void BlockSparseMatrix::PlanThreads(int num_threads) {
   const int t_count = num_threads;
   row_split_.assign(t_count + 1, n_);
   row_split_[0] = 0;
+  // Split s: the dot chunk boundary (or n) whose block count is nearest s / t_count of all.
   const long total = row_start_[n_];
-  int t = 1;
-  for (int i = 0; i < n_ && t < t_count; ++i)
-    while (t < t_count && static_cast<long>(row_start_[i]) * t_count >= total * t)
-      row_split_[t++] = i;
+  for (int s = 1; s < t_count; ++s) {
+    long best_error = std::numeric_limits<long>::max();
+    for (int b = 0;; b = std::min(b + kDotChunkRows, n_)) {
+      const long error = std::labs(static_cast<long>(row_start_[b]) * t_count - total * s);
+      if (error < best_error) best_error = error, row_split_[s] = b;
+      if (b == n_) break;
+    }
+  }
   for (int s = 1; s <= t_count; ++s) row_split_[s] = std::max(row_split_[s], row_split_[s - 1]);
   // split_k_[i]: first slot of row i whose column lies beyond its thread's range.
   split_k_.resize(n_);
@@ -309,7 +318,8 @@ void BlockSparseMatrix::Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y,
   pool->Run([&](int t) { MultiplyPart(t, xv, yv); });
 }
 
-void BlockSparseMatrix::MultiplyPart(int t, const double* xv, double* yv, double* dot) const {
+void BlockSparseMatrix::MultiplyPart(int t, const double* xv, double* yv,
+                                     double* chunk_dots) const {
   const double* v = values_.data();
   // Thread t owns y over its block rows. Every entry receives the same terms in the same order
   // as in the serial loop (transposed products of the rows above, ascending, then its own row),
@@ -323,30 +333,32 @@ void BlockSparseMatrix::MultiplyPart(int t, const double* xv, double* yv, double
     for (int k = prefix_k_[2 * p]; k < prefix_k_[2 * p + 1]; ++k)
       TransposedProduct(v + 9 * static_cast<size_t>(k), xr, yv + 3 * col_[k]);
   }
-  double s0 = 0, s1 = 0, s2 = 0;
-  if (dot) s0 = dot[0], s1 = dot[1], s2 = dot[2];
-  for (int i = lo; i < hi; ++i) {
-    const double* xi = xv + 3 * i;
-    const RowVector xr(xi);
-    RowSum sum;
-    BlockProduct<false>(v + 9 * static_cast<size_t>(row_start_[i]), xi, xr, sum, nullptr);
-    const int split = split_k_[i], end = row_start_[i + 1];
-    int k = row_start_[i] + 1;
-    for (; k < split; ++k) {
-      const int j = col_[k];
-      BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
+  // The rows are whole dot chunks (PlanThreads): chunk by chunk, as UpdateMultiplyDot.
+  for (int c = NumDotChunks(lo); c < NumDotChunks(hi); ++c) {
+    double s0 = 0, s1 = 0, s2 = 0;
+    for (int i = internal::ChunkBegin(c); i < internal::ChunkEnd(c, n_); ++i) {
+      const double* xi = xv + 3 * i;
+      const RowVector xr(xi);
+      RowSum sum;
+      BlockProduct<false>(v + 9 * static_cast<size_t>(row_start_[i]), xi, xr, sum, nullptr);
+      const int split = split_k_[i], end = row_start_[i + 1];
+      int k = row_start_[i] + 1;
+      for (; k < split; ++k) {
+        const int j = col_[k];
+        BlockProduct<true>(v + 9 * static_cast<size_t>(k), xv + 3 * j, xr, sum, yv + 3 * j);
+      }
+      for (; k < end; ++k)  // columns of later threads: their transposed terms are theirs
+        BlockProduct<false>(v + 9 * static_cast<size_t>(k), xv + 3 * col_[k], xr, sum, nullptr);
+      double* yi = yv + 3 * i;
+      sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
+      if (chunk_dots) {
+        s0 += xi[0] * yi[0];
+        s1 += xi[1] * yi[1];
+        s2 += xi[2] * yi[2];
+      }
     }
-    for (; k < end; ++k)  // columns of later threads: their transposed terms are theirs
-      BlockProduct<false>(v + 9 * static_cast<size_t>(k), xv + 3 * col_[k], xr, sum, nullptr);
-    double* yi = yv + 3 * i;
-    sum.AddTo(yi);  // y_i is final: the rows above added their transposed products already
-    if (dot) {
-      s0 += xi[0] * yi[0];
-      s1 += xi[1] * yi[1];
-      s2 += xi[2] * yi[2];
-    }
+    if (chunk_dots) chunk_dots[c] = (s0 + s1) + s2;
   }
-  if (dot) dot[0] = s0, dot[1] = s1, dot[2] = s2;
 }
 
 void BlockSparseMatrix::ApplyFixedDofs(std::span<const int> dofs) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <vector>
 
+#include "dot_chunks_internal.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/thread_pool.h"
 
@@ -43,7 +44,8 @@ CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
   CgResult result;
   double norm_b = 0;
   if (!Start(a, static_cast<bool>(preconditioner), b, x, result, &norm_b)) return result;
-  double rr = r_.squaredNorm();
+  const int n_rows = static_cast<int>(n / 3);
+  double rr = BlockDot(r_, r_);
   const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
   double rho = 0;
   double* __restrict xp = x.data();
@@ -57,7 +59,7 @@ CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
     if (preconditioner) {
       preconditioner(r_, z_);
       z = &z_;
-      rho_new = r_.dot(z_);
+      rho_new = BlockDot(r_, z_);
     }
     const double beta = it == 0 ? 0.0 : rho_new / rho;
     rho = rho_new;
@@ -65,17 +67,10 @@ CgResult ConjugateGradient::Run(Direction&& direction, const Operator& a,
     const double den = direction(*z, beta);
     if (!(den > options.threshold)) break;
     const double alpha = rho / den;
-    double r0 = 0, r1 = 0, r2 = 0;  // |r|^2 per component, as BlockDot
-    for (Eigen::Index k = 0; k < n; k += 3) {  // fused update: one pass over x, r, p, q
-      for (int c = 0; c < 3; ++c) {
-        xp[k + c] += alpha * pp[k + c];
-        rp[k + c] -= alpha * qp[k + c];
-      }
-      r0 += rp[k] * rp[k];
-      r1 += rp[k + 1] * rp[k + 1];
-      r2 += rp[k + 2] * rp[k + 2];
-    }
-    rr = (r0 + r1) + r2;
+    rr = 0;  // fused update: one pass over x, r, p, q; |r|^2 in BlockDot's chunked order
+    for (int c = 0; c < NumDotChunks(n_rows); ++c)
+      rr += internal::UpdateSolutionChunk(alpha, pp, qp, xp, rp, internal::ChunkBegin(c),
+                                          internal::ChunkEnd(c, n_rows));
     result.iterations = it + 1;
   }
   result.relative_residual = std::sqrt(rr) / norm_b;
@@ -126,11 +121,13 @@ CgResult ConjugateGradient::Solve(const BlockSparseMatrix& a, bool jacobi, const
   return Run(direction, op, pre, b, x, options);
 }
 
-// The iterations of Run with UpdateMultiplyDot, on the pool's threads in one fork-join: thread t
-// updates p, x, r (and z) over its block rows and computes its rows of A p (MultiplyPart). The
-// dot products are the serial ones exactly: thread 0 sums its rows, then (after a barrier) the
-// other threads' rows in order. Five barriers per iteration instead of a fork-join per product
-// with the vector updates serial.
+// The iterations of Run with UpdateMultiplyDot, on the pool's threads in one fork-join with 3
+// barriers per iteration: thread t updates p, x, r (and z) over its block rows, computes its rows
+// of A p (MultiplyPart) and the chunk sums of p . q, r . r (and r . z) of its dot chunks into
+// shared arrays. After a barrier every thread adds all chunk sums in chunk order itself: the
+// serial sums exactly, and the same alpha, beta and stop decisions in every thread, with no
+// barrier to publish them. One array per quantity: p . q is read (after barrier 2) while r . r
+// and r . z are written, and each array is rewritten only 2 barriers after its last read.
 CgResult ConjugateGradient::SolveThreaded(const BlockSparseMatrix& a, bool jacobi,
                                           const Eigen::VectorXd& b, Eigen::VectorXd& x,
                                           const CgOptions& options, ThreadPool& pool) {
@@ -141,84 +138,59 @@ CgResult ConjugateGradient::SolveThreaded(const BlockSparseMatrix& a, bool jacob
   };
   if (!Start(multiply, jacobi, b, x, result, &norm_b)) return result;
   if (jacobi) z_ = inv_diag_.cwiseProduct(r_);
-  // Shared between the threads; written by thread 0 before a barrier, read after it.
-  double rr = r_.squaredNorm();
   const double tol2 = options.tolerance * options.tolerance * norm_b * norm_b;
-  double rho = 0, beta = 0, alpha = 0;
-  bool stop = rr <= tol2;
-  if (!stop) rho = jacobi ? r_.dot(z_) : rr;
+  const double rr_start = BlockDot(r_, r_);
+  const double rho_start = jacobi ? BlockDot(r_, z_) : rr_start;
+  const int n_rows = a.num_block_rows(), num_chunks = NumDotChunks(n_rows);
+  chunk_sums_.resize(3 * static_cast<size_t>(num_chunks));
+  double* pq_sums = chunk_sums_.data();
+  double* rr_sums = pq_sums + num_chunks;
+  double* rz_sums = rr_sums + num_chunks;
   double* __restrict xp = x.data();
   double* __restrict rp = r_.data();
   double* __restrict pp = p_.data();
   double* __restrict qp = q_.data();
   double* __restrict zp = jacobi ? z_.data() : r_.data();
   const double* __restrict dp = inv_diag_.data();
-  const int n_rows = a.num_block_rows();
+  double rr_end = rr_start;  // thread 0's rr at exit
   pool.Run([&](int t) {
     const Eigen::Index lo = 3 * static_cast<Eigen::Index>(a.thread_row_begin(t));
     const Eigen::Index hi = 3 * static_cast<Eigen::Index>(a.thread_row_begin(t + 1));
-    const Eigen::Index mid = 3 * static_cast<Eigen::Index>(a.thread_row_begin(1));
-    const Eigen::Index end = 3 * static_cast<Eigen::Index>(n_rows);
-    for (int it = 0; it < options.max_iterations && !stop; ++it) {
+    const int chunk_lo = NumDotChunks(a.thread_row_begin(t));
+    const int chunk_hi = NumDotChunks(a.thread_row_begin(t + 1));
+    // Every thread's own copy, equal in all threads (the same sums of the same values).
+    double rr = rr_start, rho = rho_start, beta = 0;
+    for (int it = 0; it < options.max_iterations && !(rr <= tol2); ++it) {
       // p = z + beta p (p = z on the first iteration), own rows.
       if (beta == 0) {
         for (Eigen::Index k = lo; k < hi; ++k) pp[k] = zp[k];
       } else {
         for (Eigen::Index k = lo; k < hi; ++k) pp[k] = zp[k] + beta * pp[k];
       }
-      pool.Sync();  // p complete: the products read p beyond the own rows
-      double dot[3] = {0, 0, 0};
-      a.MultiplyPart(t, pp, qp, t == 0 ? dot : nullptr);
-      pool.Sync();  // q complete
-      if (t == 0) {
-        double s0 = dot[0], s1 = dot[1], s2 = dot[2];
-        for (Eigen::Index k = mid; k < end; k += 3) {
-          s0 += pp[k] * qp[k];
-          s1 += pp[k + 1] * qp[k + 1];
-          s2 += pp[k + 2] * qp[k + 2];
-        }
-        const double den = (s0 + s1) + s2;
-        if (!(den > options.threshold)) {
-          stop = true;
-        } else {
-          alpha = rho / den;
-        }
+      pool.Sync();  // 1: p complete: the products read p beyond the own rows
+      a.MultiplyPart(t, pp, qp, pq_sums);
+      pool.Sync();  // 2: q (own rows only are read below) and the p . q chunk sums complete
+      const double den = internal::SumChunks(pq_sums, num_chunks);
+      if (!(den > options.threshold)) break;  // in every thread alike
+      const double alpha = rho / den;
+      for (int c = chunk_lo; c < chunk_hi; ++c) {
+        const int row_lo = internal::ChunkBegin(c), row_hi = internal::ChunkEnd(c, n_rows);
+        rr_sums[c] = internal::UpdateSolutionChunk(alpha, pp, qp, xp, rp, row_lo, row_hi);
+        if (jacobi) rz_sums[c] = internal::JacobiChunk(dp, rp, zp, row_lo, row_hi);
       }
-      pool.Sync();  // alpha (or stop)
-      if (stop) break;
-      double r0 = 0, r1 = 0, r2 = 0;
-      for (Eigen::Index k = lo; k < hi; k += 3) {
-        for (int c = 0; c < 3; ++c) {
-          xp[k + c] += alpha * pp[k + c];
-          rp[k + c] -= alpha * qp[k + c];
-        }
-        r0 += rp[k] * rp[k];
-        r1 += rp[k + 1] * rp[k + 1];
-        r2 += rp[k + 2] * rp[k + 2];
+      pool.Sync();  // 3: the r . r (and r . z) chunk sums complete
+      rr = internal::SumChunks(rr_sums, num_chunks);
+      if (t == 0) result.iterations = it + 1;
+      if (!(rr <= tol2)) {
+        const double rho_new = jacobi ? internal::SumChunks(rz_sums, num_chunks) : rr;
+        beta = rho_new / rho;
+        rho = rho_new;
       }
-      if (jacobi)
-        for (Eigen::Index k = lo; k < hi; ++k) zp[k] = dp[k] * rp[k];
-      pool.Sync();  // r (and z) complete
-      if (t == 0) {
-        for (Eigen::Index k = mid; k < end; k += 3) {
-          r0 += rp[k] * rp[k];
-          r1 += rp[k + 1] * rp[k + 1];
-          r2 += rp[k + 2] * rp[k + 2];
-        }
-        rr = (r0 + r1) + r2;
-        result.iterations = it + 1;
-        stop = rr <= tol2;
-        if (!stop) {
-          const double rho_new = jacobi ? r_.dot(z_) : rr;
-          beta = rho_new / rho;
-          rho = rho_new;
-        }
-      }
-      pool.Sync();  // rr, beta, rho (or stop)
     }
+    if (t == 0) rr_end = rr;
   });
-  result.relative_residual = std::sqrt(rr) / norm_b;
-  result.converged = rr <= tol2;
+  result.relative_residual = std::sqrt(rr_end) / norm_b;
+  result.converged = rr_end <= tol2;
   return result;
 }
 

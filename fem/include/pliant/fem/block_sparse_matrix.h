@@ -19,8 +19,22 @@ namespace pliant::fem {
 
 class ThreadPool;
 
-/// a . b for 3N vectors, summed per component (3 partial sums in node order, then
-/// (s0 + s1) + s2): the order that UpdateMultiplyDot uses too.
+/// Block rows per chunk of the dot products. A dot product of 3N vectors is formed chunk by
+/// chunk: block rows [c C, (c + 1) C) (the last chunk shorter) give 3 partial sums per component
+/// in row order and the chunk sum (s0 + s1) + s2; the chunk sums are added in chunk order. The
+/// order does not depend on the thread count: a thread owns whole chunks (PlanThreads) and
+/// writes their sums, every thread then adds them all, so 1, 2 and 3 threads agree exactly.
+/// 64: the sum of all chunks (each thread adds 35 for the 2187-row cantilever) is a short
+/// latency chain (~0.1 us per dot), while a thread split rounded to a chunk boundary stays
+/// within 32 rows (3 % of a half) of equal block counts; 16 would quadruple the chain, 256
+/// allow 12 %.
+inline constexpr int kDotChunkRows = 64;
+inline int NumDotChunks(int num_block_rows) {
+  return (num_block_rows + kDotChunkRows - 1) / kDotChunkRows;
+}
+
+/// a . b for 3N vectors in the chunked order above: the order that UpdateMultiplyDot, the CG
+/// updates and the threaded CG use too.
 double BlockDot(const Eigen::VectorXd& a, const Eigen::VectorXd& b);
 
 class BlockSparseMatrix {
@@ -55,21 +69,23 @@ class BlockSparseMatrix {
   /// y = A x. Sizes 3N; y must not alias x.
   void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y) const;
   /// The conjugate-gradient direction step in one pass over the matrix: p = z + beta p (p = z
-  /// when beta = 0), y = A p, and returns p . y summed per component (BlockDot's order).
+  /// when beta = 0), y = A p, and returns p . y in BlockDot's chunked order.
   /// Serial; the result equals that of the separate update, Multiply and BlockDot exactly.
   double UpdateMultiplyDot(const Eigen::VectorXd& z, double beta, Eigen::VectorXd& p,
                            Eigen::VectorXd& y) const;
   /// Prepares Multiply(x, y, pool) for a pool of num_threads: block rows split in contiguous
-  /// ranges of equal block counts, each thread writing only its rows of y.
+  /// ranges of about equal block counts, each thread writing only its rows of y. Each split lies
+  /// on a dot chunk boundary (a multiple of kDotChunkRows, the nearest in blocks), so every
+  /// chunk belongs to one thread; a thread may get no rows on a small matrix.
   void PlanThreads(int num_threads);
   /// y = A x on the pool's threads, equal to the serial product exactly (serial when pool is
   /// null, has one thread, or PlanThreads was not called for its size).
   void Multiply(const Eigen::VectorXd& x, Eigen::VectorXd& y, ThreadPool* pool) const;
   /// Thread t's share of that product (after PlanThreads): y over block rows
   /// [thread_row_begin(t), thread_row_begin(t + 1)), reading x of its rows and of the rows its
-  /// rows couple to. When dot is given, adds x_i . y_i of those rows to dot[0..2] per component
-  /// in row order (UpdateMultiplyDot's sums, started where the previous thread's end).
-  void MultiplyPart(int t, const double* x, double* y, double* dot = nullptr) const;
+  /// rows couple to. When chunk_dots is given, also writes x . y of each of its dot chunks c
+  /// (BlockDot's chunk sums) to chunk_dots[c].
+  void MultiplyPart(int t, const double* x, double* y, double* chunk_dots = nullptr) const;
   int thread_row_begin(int t) const { return row_split_[t]; }
   int num_planned_threads() const { return static_cast<int>(row_split_.size()) - 1; }
   /// Replaces the rows and columns of the given scalar dofs (3 node + axis) by those of the

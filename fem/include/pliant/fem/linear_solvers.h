@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <functional>
 #include <memory>
+#include <vector>
 
 #include "pliant/fem/block_sparse_matrix.h"
 
@@ -59,6 +60,7 @@ class ConjugateGradient {
   CgResult SolveThreaded(const BlockSparseMatrix& a, bool jacobi, const Eigen::VectorXd& b,
                          Eigen::VectorXd& x, const CgOptions& options, ThreadPool& pool);
   Eigen::VectorXd r_, z_, p_, q_, inv_diag_;
+  std::vector<double> chunk_sums_;  // SolveThreaded: p . q, r . r, r . z per dot chunk
 };
 
 class CholmodSolver {
