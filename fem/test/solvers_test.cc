@@ -14,6 +14,7 @@
 #include "pliant/fem/sofa_scenes.h"
 #include "pliant/fem/soft_body.h"
 #include "pliant/fem/static_newton.h"
+#include "pliant/fem/thread_pool.h"
 
 namespace pliant::fem {
 namespace {
@@ -28,11 +29,12 @@ TetFemParameters Material(FemMethod method) {
 
 // A clamped beam's system matrix M + h^2 K at a deformed state: SPD, sparse.
 struct System {
-  TetMesh mesh = MakeRegularGridTetMesh({6, 3, 3}, {0, 0, 0}, {2.5, 1, 1});
+  TetMesh mesh;
   SoftBody body{mesh, Material(FemMethod::kLarge), LumpedMassFromDensity(mesh, 100)};
   BlockSparseMatrix a = body.MakeMatrix();
   Eigen::VectorXd b;
-  System() {
+  explicit System(const Eigen::Vector3i& nodes = {6, 3, 3}, const Vec3& size = Vec3(2.5, 1, 1))
+      : mesh(MakeRegularGridTetMesh(nodes, {0, 0, 0}, size)) {
     body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2)));
     std::srand(1);
     Eigen::VectorXd x =
@@ -72,6 +74,63 @@ TEST(LinearSolvers, CgAndCholmodMatchDenseSolve) {
   EXPECT_LT((2 * x3 - exact).norm(), 1e-12 * exact.norm());
   EXPECT_EQ(cholmod.num_analyses(), 1);
   EXPECT_EQ(cholmod.num_factorizations(), 2);
+}
+
+// The threaded CG forms each dot product in the serial chunked order (kDotChunkRows), so any
+// thread count gives the serial solution, iteration count and residual bit for bit: with and
+// without Jacobi, from zero and from a guess, and when CG stops on the tolerance, on
+// max_iterations or on the breakdown threshold. Row counts are not multiples of the chunk: 340
+// rows (6 chunks, the last of 20 rows) and 96 (2 chunks: with 3 threads one thread has none).
+TEST(LinearSolvers, ThreadedCgGivesTheSerialSolutionExactly) {
+  for (const Eigen::Vector3i& nodes : {Eigen::Vector3i(17, 4, 5), Eigen::Vector3i(6, 4, 4)}) {
+    System s(nodes, Vec3(0.5 * nodes.x(), 1.5, 2));
+    const int n_rows = s.a.num_block_rows();
+    ASSERT_NE(n_rows % kDotChunkRows, 0);
+    for (bool jacobi : {false, true}) {
+      const CgOptions converge{500, 1e-12, 1e-300}, stop_early{7, 1e-12, 1e-300},
+          breakdown{500, 1e-12, 1e300};
+      for (const CgOptions& options : {converge, stop_early, breakdown}) {
+        for (bool guess : {false, true}) {
+          auto solve = [&](ThreadPool* pool, Eigen::VectorXd& x) {
+            x = guess ? Eigen::VectorXd(0.01 * s.b) : Eigen::VectorXd::Zero(s.b.size());
+            ConjugateGradient cg;
+            return cg.Solve(s.a, jacobi, s.b, x, options, pool);
+          };
+          Eigen::VectorXd serial_x;
+          const CgResult serial = solve(nullptr, serial_x);
+          if (&options == &converge) {
+            EXPECT_TRUE(serial.converged);
+            EXPECT_GT(serial.iterations, stop_early.max_iterations);
+          }
+          if (&options == &breakdown) {
+            EXPECT_EQ(serial.iterations, 0);
+          }
+          for (int threads : {2, 3}) {
+            ThreadPool pool(threads);
+            s.a.PlanThreads(threads);
+            bool empty_thread = false;
+            for (int t = 0; t <= threads; ++t) {
+              const int row = s.a.thread_row_begin(t);
+              EXPECT_TRUE(row % kDotChunkRows == 0 || row == n_rows) << row;
+              if (t < threads) empty_thread |= row == s.a.thread_row_begin(t + 1);
+            }
+            EXPECT_EQ(empty_thread, n_rows <= 2 * kDotChunkRows && threads == 3) << n_rows;
+            Eigen::VectorXd x;
+            const CgResult r = solve(&pool, x);
+            const auto where = ::testing::Message()
+                               << n_rows << " rows, " << threads << " threads, jacobi " << jacobi
+                               << ", max_iterations " << options.max_iterations << ", guess "
+                               << guess;
+            EXPECT_TRUE(x == serial_x)
+                << where << ": max |dx| " << (x - serial_x).lpNorm<Eigen::Infinity>();
+            EXPECT_EQ(r.iterations, serial.iterations) << where;
+            EXPECT_EQ(r.relative_residual, serial.relative_residual) << where;
+            EXPECT_EQ(r.converged, serial.converged) << where;
+          }
+        }
+      }
+    }
+  }
 }
 
 TEST(LinearSolvers, CholmodReportsIndefiniteMatrix) {
