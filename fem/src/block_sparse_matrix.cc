@@ -235,7 +235,8 @@ double BlockSparseMatrix::UpdateMultiplyDot(const Eigen::VectorXd& z, double bet
   double dot = 0;  // BlockDot's chunked order
   for (int c = 0; c < NumDotChunks(n_); ++c) {
     double s0 = 0, s1 = 0, s2 = 0;
-    for (int i = internal::ChunkBegin(c); i < internal::ChunkEnd(c, n_); ++i) {
+    const int chunk_end = internal::ChunkEnd(c, n_);
+    for (int i = internal::ChunkBegin(c); i < chunk_end; ++i) {
       const int begin = rs[i], end = rs[i + 1];
       update_to(col[end - 1]);
       const double* xi = pv + 3 * i;
@@ -336,7 +337,8 @@ void BlockSparseMatrix::MultiplyPart(int t, const double* xv, double* yv,
   // The rows are whole dot chunks (PlanThreads): chunk by chunk, as UpdateMultiplyDot.
   for (int c = NumDotChunks(lo); c < NumDotChunks(hi); ++c) {
     double s0 = 0, s1 = 0, s2 = 0;
-    for (int i = internal::ChunkBegin(c); i < internal::ChunkEnd(c, n_); ++i) {
+    const int chunk_end = internal::ChunkEnd(c, n_);
+    for (int i = internal::ChunkBegin(c); i < chunk_end; ++i) {
       const double* xi = xv + 3 * i;
       const RowVector xr(xi);
       RowSum sum;
