@@ -24,10 +24,10 @@ class ThreadPool;
 /// in row order and the chunk sum (s0 + s1) + s2; the chunk sums are added in chunk order. The
 /// order does not depend on the thread count: a thread owns whole chunks (PlanThreads) and
 /// writes their sums, every thread then adds them all, so 1, 2 and 3 threads agree exactly.
-/// 64: the sum of all chunks (each thread adds 35 for the 2187-row cantilever) is a short
+/// 64: the sum of all chunks (each thread adds 26 for the 1664-row cantilever) is a short
 /// latency chain (~0.1 us per dot), while a thread split rounded to a chunk boundary stays
-/// within 32 rows (3 % of a half) of equal block counts; 16 would quadruple the chain, 256
-/// allow 12 %.
+/// within 32 rows (4 % of a half) of equal block counts; 16 would quadruple the chain, 256
+/// allow 15 %.
 inline constexpr int kDotChunkRows = 64;
 inline int NumDotChunks(int num_block_rows) {
   return (num_block_rows + kDotChunkRows - 1) / kDotChunkRows;
