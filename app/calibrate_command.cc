@@ -149,9 +149,12 @@ int RunCalibrate(const CalibrateArgs& a) {
                 a.recording.c_str(), r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation,
                 r.threads);
     for (const auto& p : r.parameters) {
-      std::printf("  %-28s = %.6g +- %.3g%s%s\n", p.parameter.path.c_str(), p.value, p.sigma,
-                  p.identifiable ? "" : "  (NOT IDENTIFIABLE: ", 
-                  p.identifiable ? "" : (p.note + ")").c_str());
+      // A parameter the data cannot pin down, or one at a search bound, says why.
+      const std::string flag = !p.identifiable ? "  (NOT IDENTIFIABLE: " + p.note + ")"
+                               : p.at_bound    ? "  (" + p.note + ")"
+                                               : "";
+      std::printf("  %-28s = %.6g +- %.3g%s\n", p.parameter.path.c_str(), p.value, p.sigma,
+                  flag.c_str());
     }
     std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
                 1e3 * std::sqrt(r.error), 1e3 * r.noise_sigma, out.string().c_str());

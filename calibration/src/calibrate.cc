@@ -627,8 +627,11 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   };
   const double f0 = at(-1, 0, -1, 0);
   Eigen::MatrixXd hu(dim, dim);
+  Eigen::VectorXd gu(dim);  // the gradient at c, from the same stencil
   for (int i = 0; i < dim; ++i) {
-    hu(i, i) = (at(i, h, -1, 0) - 2 * f0 + at(i, -h, -1, 0)) / (h * h);
+    const double plus = at(i, h, -1, 0), minus = at(i, -h, -1, 0);
+    hu(i, i) = (plus - 2 * f0 + minus) / (h * h);
+    gu[i] = (plus - minus) / (2 * h);
     for (int j = 0; j < i; ++j) {
       hu(i, j) = hu(j, i) = (at(i, h, j, h) - at(i, h, j, -h) - at(i, -h, j, h) +
                              at(i, -h, j, -h)) / (4 * h * h);
@@ -676,7 +679,13 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       p.relative_sigma = p.value != 0 ? s_nat / std::abs(p.value)
                                       : std::numeric_limits<double>::infinity();
     }
-    p.at_bound = u_best[k] < 1e-3 || u_best[k] > 1 - 1e-3;
+    // At a bound: within two stopping steps of it (Nelder-Mead stops up to xtol short of a
+    // bound it presses against), or the stencil's quadratic model has its minimum along this
+    // coordinate outside the box (the error still falls towards the bound).
+    const double near = std::max(1e-3, 2 * options.optimizer.xtol_abs);
+    const double model_min = hu(k, k) > 0 ? c[k] - gu[k] / hu(k, k) : c[k];
+    p.at_bound = u_best[k] < near || u_best[k] > 1 - near ||
+                 (hu(k, k) > 0 && (model_min < 0 || model_min > 1));
     const double range_sigma = fit[k].scale == ParameterScale::kLog
                                    ? s_nat / fit[k].NaturalPerUnit()
                                    : s_nat / (fit[k].upper - fit[k].lower);
