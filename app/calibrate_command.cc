@@ -32,6 +32,7 @@ struct CalibrateArgs {
   int max_evaluations = 200;
   double xtol = calibration::NelderMeadOptions{}.xtol_abs;
   double ftol = calibration::NelderMeadOptions{}.ftol_rel;
+  double merge_radius = calibration::NelderMeadOptions{}.merge_radius;
   double voxel = 0.0;
   bool no_align = false;
   std::string refine_alignment = "none";
@@ -55,6 +56,8 @@ int RunCalibrate(const CalibrateArgs& a) {
                      " must be in (0, 1) (unit-cube units)");
   PLIANT_CHECK_INPUT(a.ftol >= 0 && a.ftol < 1, SourceLocation{"--ftol"}, "ftol = ", a.ftol,
                      " must be in [0, 1)");
+  PLIANT_CHECK_INPUT(a.merge_radius >= 0 && a.merge_radius < 1, SourceLocation{"--merge-radius"},
+                     "merge-radius = ", a.merge_radius, " must be in [0, 1)");
   PLIANT_CHECK_INPUT(a.voxel >= 0 && std::isfinite(a.voxel), SourceLocation{"--voxel"},
                      "voxel = ", a.voxel, " must be >= 0 (m)");
   calibration::CalibrationOptions o;
@@ -81,6 +84,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.max_evaluations = a.max_evaluations;
   o.optimizer.xtol_abs = a.xtol;
   o.optimizer.ftol_rel = a.ftol;
+  o.optimizer.merge_radius = a.merge_radius;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
   if (a.refine_alignment == "none") {
@@ -191,6 +195,10 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)")
       ->capture_default_str();
   cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction")
+      ->capture_default_str();
+  cmd->add_option("--merge-radius", args->merge_radius,
+                  "Stop a start that comes this near (unit cube) an earlier start's end, no "
+                  "better (0: run every start to convergence)")
       ->capture_default_str();
   cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
   cmd->add_option("--refine", args->refine,

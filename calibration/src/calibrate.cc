@@ -521,6 +521,11 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   // 4. Nelder-Mead from several starts.
   const auto t_fit = std::chrono::steady_clock::now();
   result.optimizer = MinimizeNelderMead(evaluate, dim, options.optimizer, options.on_evaluation);
+  for (std::size_t s = 0; s < result.optimizer.starts.size(); ++s)
+    if (result.optimizer.starts[s].merged_into >= 0)
+      Log(options, StrCat("start ", s + 1, " entered the basin of start ",
+                          result.optimizer.starts[s].merged_into + 1, " after ",
+                          result.optimizer.starts[s].evaluations, " evaluations: stopped"));
   int evaluations = result.optimizer.evaluations;
 
   // 4b. The alignment again, on every frame at the first optimum's shapes, then a refit from
@@ -857,7 +862,8 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
       p1.push_back(r.parameters[k].parameter.FromUnit(s.u[k]));
     }
     starts.push_back({{"start", p0}, {"end", p1}, {"error_m2", s.value},
-                      {"evaluations", s.evaluations}, {"nlopt_result", s.nlopt_result}});
+                      {"evaluations", s.evaluations}, {"nlopt_result", s.nlopt_result},
+                      {"merged_into", s.merged_into}});
   }
   j["starts"] = starts;
   j["iterations"] = static_cast<int>(r.optimizer.trace.size());

@@ -25,8 +25,11 @@ struct Context {
   const std::function<void(int, int, double, double)>* on_evaluation;
   NelderMeadResult* result;
   int start = 0;
+  double merge_radius = 0;
+  int merged_into = -1;
   int calls = 0;  // within the start
   double best = HUGE_VAL;
+  Eigen::VectorXd best_u;  // where best was evaluated
   std::vector<std::pair<double, Eigen::VectorXd>> simplex;  // best n + 1 distinct points
 };
 
@@ -38,7 +41,10 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
   if (!std::isfinite(v)) v = 1e300;
   ++c.calls;
   ++c.result->evaluations;
-  c.best = std::min(c.best, v);
+  if (v < c.best) {
+    c.best = v;
+    c.best_u = u;
+  }
   bool distinct = true;
   for (const auto& [value, p] : c.simplex)
     if ((p - u).norm() == 0) distinct = false;
@@ -60,6 +66,17 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
     c.result->trace.push_back(row);
   }
   if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, v, c.best);
+  // In an earlier start's basin: stop (NLopt returns the best point so far).
+  if (c.merge_radius > 0 && c.simplex.size() == n + 1) {
+    const auto& [best, u_best] = c.simplex.front();
+    for (std::size_t k = 0; k < c.result->starts.size(); ++k) {
+      const StartResult& done = c.result->starts[k];
+      if ((u_best - done.u).lpNorm<Eigen::Infinity>() <= c.merge_radius && best >= done.value) {
+        c.merged_into = static_cast<int>(k);
+        throw nlopt::forced_stop();
+      }
+    }
+  }
   return v;
 }
 
@@ -88,17 +105,25 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
       if (x[i] + step[i] > 1.0) step[i] = -step[i];
     opt.set_initial_step(step);
     Context c{&f, &on_evaluation, &result, s};
+    c.merge_radius = options.merge_radius;
     opt.set_min_objective(Objective, &c);
     StartResult sr;
     sr.u0 = centres[s];
     double value = HUGE_VAL;
     try {
       sr.nlopt_result = static_cast<int>(opt.optimize(x, value));
-    } catch (const std::exception&) {  // roundoff-limited or forced stop: keep the best point
+    } catch (const nlopt::forced_stop&) {  // merged: x and value are the best point so far
+      sr.nlopt_result = static_cast<int>(nlopt::FORCED_STOP);
+    } catch (const std::exception&) {  // roundoff-limited: keep the best point
       sr.nlopt_result = -4;
     }
+    sr.merged_into = c.merged_into;
     sr.u = Eigen::Map<Eigen::VectorXd>(x.data(), dimension);
     sr.value = value;
+    if (c.best_u.size() == dimension && !(value <= c.best)) {  // a stopped start: its best point
+      sr.u = c.best_u;
+      sr.value = c.best;
+    }
     sr.evaluations = c.calls;
     if (value < result.value) {
       result.value = value;

@@ -20,6 +20,7 @@ TEST(NelderMead, FindsTheMinimumOfAnIllConditionedQuadratic) {
   o.xtol_abs = 1e-8;
   o.ftol_rel = 1e-15;
   o.max_evaluations = 1000;
+  o.merge_radius = 0;  // every start to convergence
   const NelderMeadResult r = MinimizeNelderMead(f, 2, o);
   ASSERT_EQ(r.starts.size(), 3u);
   for (const auto& s : r.starts) EXPECT_LT((s.u - target).norm(), 1e-5);
@@ -73,6 +74,34 @@ TEST(NelderMead, SeveralStartsEscapeALocalMinimum) {
   EXPECT_NEAR(r.starts[0].u[0], 0.15, 1e-4);  // start at 1/6: the local well
   EXPECT_NEAR(r.u[0], 0.8, 1e-4);
   EXPECT_NEAR(r.value, 0.0, 1e-8);
+}
+
+TEST(NelderMead, AStartInAnEarlierBasinIsStoppedThere) {
+  // One well: the later starts enter the first start's basin and stop at their best point
+  // (no better than the first end), with far fewer evaluations and the same optimum; with
+  // merge_radius 0 each runs to convergence.
+  const Eigen::Vector2d target(0.3, 0.7);
+  auto f = [&](const Eigen::VectorXd& u) { return (u - target).squaredNorm() + 1.0; };
+  NelderMeadOptions o;
+  o.xtol_abs = 1e-6;
+  const NelderMeadResult merged = MinimizeNelderMead(f, 2, o);
+  o.merge_radius = 0;
+  const NelderMeadResult full = MinimizeNelderMead(f, 2, o);
+  ASSERT_EQ(merged.starts.size(), 3u);
+  EXPECT_EQ(merged.starts[0].merged_into, -1);
+  for (int s : {1, 2}) {
+    const StartResult& r = merged.starts[s];
+    EXPECT_EQ(r.merged_into, 0) << s;
+    EXPECT_EQ(r.nlopt_result, -5) << s;  // NLOPT_FORCED_STOP
+    EXPECT_LE((r.u - merged.starts[0].u).lpNorm<Eigen::Infinity>(),
+              NelderMeadOptions{}.merge_radius);
+    EXPECT_GE(r.value, merged.starts[0].value);
+    EXPECT_DOUBLE_EQ(f(r.u), r.value);  // the reported point is where that value was found
+    EXPECT_LT(r.evaluations, full.starts[s].evaluations) << s;
+    EXPECT_EQ(full.starts[s].merged_into, -1);
+  }
+  EXPECT_EQ(merged.u, full.starts[0].u);
+  EXPECT_EQ(merged.value, full.starts[0].value);
 }
 
 TEST(NelderMead, StartingPointsAreALatinHypercube) {

@@ -28,6 +28,12 @@ struct NelderMeadOptions {
   double xtol_abs = 1e-3;
   double ftol_rel = 1e-6;
   int max_evaluations = 200;      ///< per start
+  /// Clustering of the starts [Rinnooy Kan & Timmer 1987, multi-level single linkage]: a start
+  /// whose best point comes within this distance (unit cube, max norm) of where an earlier
+  /// start ended, with a value no better than that end's, is in the same basin and is stopped
+  /// there (StartResult::merged_into); it would only converge to the same minimum. 0: every
+  /// start runs to convergence.
+  double merge_radius = 0.02;
   /// Explicit starting centres (unit cube); empty: StartingPoints(dimension, starts). When
   /// given, `starts` is their number.
   std::vector<Eigen::VectorXd> centres;
@@ -46,7 +52,8 @@ struct StartResult {
   Eigen::VectorXd u;   ///< where it ended
   double value = 0;
   int evaluations = 0;
-  int nlopt_result = 0;  ///< nlopt::result code
+  int nlopt_result = 0;  ///< nlopt::result code (-5, forced stop, when merged)
+  int merged_into = -1;  ///< the earlier start whose basin it entered, or -1
 };
 
 struct NelderMeadResult {
