@@ -124,6 +124,9 @@ TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
   expect(Pliant("calibrate " + rec + " --refine-alignment some"),
          "--refine-alignment: error: 'some' is not none, unobserved or all");
   expect(Pliant("calibrate " + rec + " --threads -1"), "--threads: error: threads = -1");
+  expect(Pliant("calibrate " + rec + " --merge-radius 1.5"),
+         "--merge-radius: error: merge-radius = 1.5 must be in [0, 1)");
+  expect(Pliant("calibrate " + rec + " --xtol 0"), "--xtol: error: xtol = 0 must be in (0, 1)");
   expect(Pliant("calibrate " + rec + " --scene /nonexistent.xml"),
          "--scene: error: cannot read the scene template");
   expect(Pliant("calibrate " + (kTmp / "missing").string()),
