@@ -166,6 +166,21 @@ struct SurfaceDistance::Impl {
   mutable std::vector<std::pair<std::size_t, double>> found;
   mutable std::vector<int> seen;         // query stamp per triangle
   mutable int stamp = 0;
+
+  // Calls f(t, p) once for every triangle t (0..n-1 of the flagged) other than `skip` with a
+  // sample within `search` of q, p its point nearest to q.
+  template <class F>
+  void ForEachCandidate(const Eigen::Vector3d& q, double search, int skip, F&& f) const {
+    samples.WithinRadius(q, search * search, &found);
+    const int now = ++stamp;
+    if (skip >= 0) seen[skip] = now;
+    for (const auto& [index, unused] : found) {
+      const int t = owner[index];
+      if (seen[t] == now) continue;
+      seen[t] = now;
+      f(t, ClosestPointOnTriangle(q, corners[3 * t], corners[3 * t + 1], corners[3 * t + 2]));
+    }
+  }
 };
 
 SurfaceDistance::SurfaceDistance(const std::vector<Eigen::Vector3d>& x,
@@ -214,20 +229,11 @@ double SurfaceDistance::SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3
                                                       impl_->corners[3 * first + 2]);
   double best = (best_point - q).squaredNorm();
   int best_triangle = first;
-  const double radius = std::sqrt(best) + impl_->reach;
-  impl_->samples.WithinRadius(q, radius * radius, &impl_->found);
-  const int stamp = ++impl_->stamp;
-  impl_->seen[first] = stamp;
-  for (const auto& [index, unused] : impl_->found) {
-    const int t = impl_->owner[index];
-    if (impl_->seen[t] == stamp) continue;
-    impl_->seen[t] = stamp;
-    const Eigen::Vector3d p = ClosestPointOnTriangle(q, impl_->corners[3 * t],
-                                                     impl_->corners[3 * t + 1],
-                                                     impl_->corners[3 * t + 2]);
-    const double e2 = (p - q).squaredNorm();
-    if (e2 < best) best = e2, best_point = p, best_triangle = t;
-  }
+  impl_->ForEachCandidate(q, std::sqrt(best) + impl_->reach, first,
+                          [&](int t, const Eigen::Vector3d& p) {
+                            const double e2 = (p - q).squaredNorm();
+                            if (e2 < best) best = e2, best_point = p, best_triangle = t;
+                          });
   if (closest) *closest = best_point;
   if (normal) {
     const Eigen::Vector3d* c = &impl_->corners[3 * best_triangle];
@@ -242,18 +248,9 @@ void SurfaceDistance::TrianglesWithin(const Eigen::Vector3d& q, double radius,
                                       std::vector<int>* out) const {
   out->clear();
   if (empty() || !(radius >= 0)) return;
-  const double search = radius + impl_->reach;
-  impl_->samples.WithinRadius(q, search * search, &impl_->found);
-  const int stamp = ++impl_->stamp;
-  for (const auto& [index, unused] : impl_->found) {
-    const int t = impl_->owner[index];
-    if (impl_->seen[t] == stamp) continue;
-    impl_->seen[t] = stamp;
-    const Eigen::Vector3d p = ClosestPointOnTriangle(q, impl_->corners[3 * t],
-                                                     impl_->corners[3 * t + 1],
-                                                     impl_->corners[3 * t + 2]);
+  impl_->ForEachCandidate(q, radius + impl_->reach, -1, [&](int t, const Eigen::Vector3d& p) {
     if ((p - q).squaredNorm() <= radius * radius) out->push_back(impl_->original[t]);
-  }
+  });
 }
 
 struct CloudSurfaceDistance::Impl {
