@@ -29,7 +29,6 @@ struct Context {
   int merged_into = -1;
   int calls = 0;  // within the start
   double best = HUGE_VAL;
-  Eigen::VectorXd best_u;  // where best was evaluated
   std::vector<std::pair<double, Eigen::VectorXd>> simplex;  // best n + 1 distinct points
 };
 
@@ -41,10 +40,7 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
   if (!std::isfinite(v)) v = 1e300;
   ++c.calls;
   ++c.result->evaluations;
-  if (v < c.best) {
-    c.best = v;
-    c.best_u = u;
-  }
+  c.best = std::min(c.best, v);
   bool distinct = true;
   for (const auto& [value, p] : c.simplex)
     if ((p - u).norm() == 0) distinct = false;
@@ -112,7 +108,7 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
     double value = HUGE_VAL;
     try {
       sr.nlopt_result = static_cast<int>(opt.optimize(x, value));
-    } catch (const nlopt::forced_stop&) {  // merged: x and value are the best point so far
+    } catch (const nlopt::forced_stop&) {  // merged
       sr.nlopt_result = static_cast<int>(nlopt::FORCED_STOP);
     } catch (const std::exception&) {  // roundoff-limited: keep the best point
       sr.nlopt_result = -4;
@@ -120,13 +116,13 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
     sr.merged_into = c.merged_into;
     sr.u = Eigen::Map<Eigen::VectorXd>(x.data(), dimension);
     sr.value = value;
-    if (c.best_u.size() == dimension && !(value <= c.best)) {  // a stopped start: its best point
-      sr.u = c.best_u;
-      sr.value = c.best;
+    if (sr.merged_into >= 0) {  // the best point it evaluated (NLopt's x may be another)
+      sr.u = c.simplex.front().second;
+      sr.value = c.simplex.front().first;
     }
     sr.evaluations = c.calls;
-    if (value < result.value) {
-      result.value = value;
+    if (sr.value < result.value) {
+      result.value = sr.value;
       result.u = sr.u;
     }
     result.starts.push_back(sr);
