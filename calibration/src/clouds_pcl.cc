@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <memory>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -20,7 +21,6 @@
 #include <pcl/segmentation/sac_segmentation.h>
 
 #include <nanoflann.hpp>
-#include <memory>
 
 #include "pliant/calibration/clouds.h"
 #include "pliant/core/error.h"
@@ -67,21 +67,11 @@ class NanoflannSearch final : public pcl::search::KdTree<pcl::PointXYZ> {
     return static_cast<int>(m);
   }
 
-  int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
-                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
-    std::vector<std::pair<std::size_t, float>> found;
-    nanoflann::SearchParams params;
-    params.sorted = true;
-    const float r = static_cast<float>(radius);
-    index_->radiusSearch(point.data, r * r, found, params);
-    if (max_nn > 0 && found.size() > max_nn) found.resize(max_nn);
-    k_indices.resize(found.size());
-    k_sqr_distances.resize(found.size());
-    for (std::size_t i = 0; i < found.size(); ++i) {
-      k_indices[i] = static_cast<pcl::index_t>(found[i].first);
-      k_sqr_distances[i] = found[i].second;
-    }
-    return static_cast<int>(found.size());
+  // Only k-nearest queries have callers (PCL's ICP, our normals and pairings).
+  int radiusSearch(const pcl::PointXYZ&, double, pcl::Indices&, std::vector<float>&,
+                   unsigned int = 0) const override {
+    PLIANT_ASSERT(false, "NanoflannSearch: radius search has no caller and is not provided");
+    return 0;
   }
 
  private:
