@@ -1,5 +1,6 @@
 // `pliant calibrate` as a user runs it: exit codes, messages and outputs (the built binary).
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -40,7 +41,9 @@ const std::filesystem::path& SmallRecording() {
     s.stride = 4;
     s.forces = {0.0, 0.3};
     s.seed = 5;
-    const auto d = kTmp / "small";
+    // One folder per process: ctest runs each test of this file as its own process, two at a
+    // time, and a shared folder was removed by one while the other read it.
+    const auto d = kTmp / ("small-" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);
     WriteSyntheticRecording(MakeSyntheticRecording(s), d);
     return d;
