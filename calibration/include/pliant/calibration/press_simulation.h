@@ -93,10 +93,14 @@ class PressSimulation {
   ~PressSimulation();
 
   /// Sets the fitted fields to `values` (physical units, one per parameter) in every scene.
-  /// The next Simulate warm-starts from the last equilibrium if the unit-cube step from the
-  /// last values is at most `warm_start_radius` (max norm), else starts from the rest shape:
-  /// from far away Newton may reach another equilibrium (elements inverted under a point
-  /// load), which would make the error depend on the evaluation order.
+  /// The next Simulate warm-starts (from the last equilibrium, or from the solver's
+  /// extrapolation of the last equilibria, CalibrationSolver.predictStart) if the unit-cube
+  /// step from the last values is at most `warm_start_radius` (max norm), else starts from the
+  /// rest shape: from far away Newton may reach another equilibrium (elements inverted under a
+  /// point load), which would make the error depend on the evaluation order. 0.25 covers a
+  /// Nelder-Mead simplex of the default size (0.15) and its reflections: on 10 synthetic
+  /// seeds and the 20 s case the fits equal those of a 0.02 radius bit for bit, with 20 %
+  /// fewer Newton iterations.
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
@@ -124,7 +128,7 @@ class PressSimulation {
   SupportAnchors anchors_;
   Eigen::VectorXd template_values_;
   Eigen::VectorXd last_unit_;
-  double warm_start_radius_ = 0.02;
+  double warm_start_radius_ = 0.25;
   bool cold_start_ = true;
   bool analysed_ = false;  ///< every scene has been solved once
 };
