@@ -27,7 +27,7 @@ struct CalibrateArgs {
   std::vector<std::string> fit;
   std::vector<std::string> sets;
   std::string out;
-  double alpha = 1.0;
+  double alpha = calibration::CalibrationOptions{}.alpha;
   int starts = 3;
   int max_evaluations = 200;
   double xtol = calibration::NelderMeadOptions{}.xtol_abs;
@@ -161,7 +161,7 @@ int RunCalibrate(const CalibrateArgs& a) {
                   flag.c_str());
     }
     std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
-                1e3 * std::sqrt(r.error), 1e3 * r.noise_sigma, out.string().c_str());
+                1e3 * r.rms_residual, 1e3 * r.noise_sigma, out.string().c_str());
   }
   if (!solved) {
     std::cerr << "calibrate: error: the simulation did not converge at the optimum for some "
@@ -189,7 +189,8 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
                   "Fix another template field, path.field=value (repeatable), e.g. "
                   "object/spread.radius=0 for a point load");
   cmd->add_option("--out", args->out, "Output directory (default: calibration-<recording>)");
-  cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)");
+  cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)")
+      ->capture_default_str();
   cmd->add_option("--starts", args->starts, "Starting simplexes");
   cmd->add_option("--max-evals", args->max_evaluations, "Objective calls per start at most");
   cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)")

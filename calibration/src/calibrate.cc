@@ -650,6 +650,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
 
   // 6. The optimum again, for the residuals (and the warm state of the scenes).
   result.error = evaluate(u_best);
+  result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));
   ++evaluations;
   result.evaluations = evaluations;
   result.seconds = Seconds(t_start);
@@ -669,8 +670,10 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(hn);
   const bool pd = eig.eigenvalues().minCoeff() > 1e-12 * std::max(1e-300, eig.eigenvalues().cwiseAbs().maxCoeff());
   result.covariance = Eigen::MatrixXd::Constant(dim, dim, std::numeric_limits<double>::infinity());
+  // e / (1 + alpha) is the mean squared residual (both terms with their weights), whose
+  // Hessian over 2 is the Gauss-Newton information per residual.
   if (pd && result.residual_count > 0)
-    result.covariance = sigma2 / result.residual_count * (hn / 2).inverse();
+    result.covariance = sigma2 / result.residual_count * (hn / (2 * (1 + options.alpha))).inverse();
   for (int k = 0; k < dim; ++k) {
     ParameterFit p;
     p.parameter = fit[k];
@@ -837,7 +840,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   }
   j["parameters"] = params;
   j["error_m2"] = r.error;
-  j["rms_residual_m"] = std::sqrt(std::max(0.0, r.error));
+  j["rms_residual_m"] = r.rms_residual;
   j["noise_sigma_m"] = r.noise_sigma;
   json frames = json::array();
   for (const auto& f : r.frames) {

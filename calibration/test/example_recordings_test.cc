@@ -43,7 +43,7 @@ TEST(ExampleRecordings, ControlCylinderModulusWithinFivePercent) {
   // tetrahedra lock volumetrically, and the error is nearly flat along E-nu.
   EXPECT_GT(p[1].value, 0.15);
   // The residual is near the depth noise: the model explains the data.
-  EXPECT_LT(std::sqrt(f.result.error), 2.0 * f.result.noise_sigma);
+  EXPECT_LT(f.result.rms_residual, 2.0 * f.result.noise_sigma);
   for (const auto& fr : f.result.frames) EXPECT_EQ(fr.solver_status, "converged");
 }
 

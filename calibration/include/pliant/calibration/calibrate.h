@@ -47,7 +47,15 @@ struct CalibrationOptions {
   /// Fixed values for other fields of the template, ("path.field", "value"), e.g.
   /// ("object/spread.radius", "0") for a point load.
   std::vector<std::pair<std::string, std::string>> sets;
-  double alpha = 1.0;                       ///< weight of the cloud-to-model term of eq. (4)
+  /// Weight of eq. (4)'s cloud-to-model term. That term is each measured point's squared
+  /// distance to the simulated surface: under Gaussian depth noise its expectation is sigma^2 +
+  /// the misfit^2, least at the true shape. The model-to-cloud term (each visible model point
+  /// to its nearest cloud point) is biased by the noise (the nearest of many noisy points lies
+  /// nearer than the surface, by an amount that follows the cloud's local density, which the
+  /// deformed shape changes); it keeps its role (model surface the cloud does not cover) at a
+  /// third of the weight. Measured on 20 synthetic seeds (docs/calibration.md): alpha 1, 3, 10
+  /// give mean |dnu| 0.027, 0.019, 0.016; 3 keeps the control cylinder's E within 5 %.
+  double alpha = 3.0;
   /// X_V of eq. (4): the visible vertices (refine = 1, the paper), or the visible surface
   /// k-subdivided (refine = k: points splitting each visible edge in k and the triangles'
   /// interior subdivision points, moving with the mesh). A coarse mesh's vertices are
@@ -109,6 +117,9 @@ struct ParameterFit {
 struct CalibrationResult {
   std::vector<ParameterFit> parameters;
   double error = 0;  ///< e at the optimum, m^2 (mean over frames)
+  /// sqrt(e / (1 + alpha)): the rms of the residuals when both terms have the same (m), the
+  /// figure to hold against the noise sigma.
+  double rms_residual = 0;
   std::vector<FrameFit> frames;
   NelderMeadResult optimizer;
   int evaluations = 0;  ///< objective calls (starts + Hessian)
