@@ -97,10 +97,11 @@ class PressSimulation {
   /// extrapolation of the last equilibria, CalibrationSolver.predictStart) if the unit-cube
   /// step from the last values is at most `warm_start_radius` (max norm), else starts from the
   /// rest shape: from far away Newton may reach another equilibrium (elements inverted under a
-  /// point load), which would make the error depend on the evaluation order. 0.25 covers a
-  /// Nelder-Mead simplex of the default size (0.15) and its reflections: on 10 synthetic
-  /// seeds and the 20 s case the fits equal those of a 0.02 radius bit for bit, with 20 %
-  /// fewer Newton iterations.
+  /// point load), which would make the error depend on the evaluation order. A radius of 0.25
+  /// (a whole simplex of the default size) saved 20 % of the Newton iterations and left the
+  /// synthetic fits unchanged, but on the CalculiX patch cylinder a warm start 5x stiffer than
+  /// the new E reached another equilibrium (e 3.9e-7 m^2 where a start from rest gives 1.0e-6):
+  /// the radius stays 0.02.
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
@@ -128,7 +129,7 @@ class PressSimulation {
   SupportAnchors anchors_;
   Eigen::VectorXd template_values_;
   Eigen::VectorXd last_unit_;
-  double warm_start_radius_ = 0.25;
+  double warm_start_radius_ = 0.02;
   bool cold_start_ = true;
   bool analysed_ = false;  ///< every scene has been solved once
 };
