@@ -498,6 +498,10 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     last_vis[k] = std::move(vis);
     last_loose[k] = std::move(loose);
   };
+  // Evaluations where some frame found no equilibrium (counted as +huge): how many, and the
+  // first, for the warning.
+  int failed_evaluations = 0;
+  std::string first_failure;
   auto evaluate = [&](const Eigen::VectorXd& u) {
     Eigen::VectorXd values(dim);
     for (int k = 0; k < dim; ++k) values[k] = fit[k].FromUnit(std::clamp(u[k], 0.0, 1.0));
@@ -514,7 +518,19 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       result.simulation_seconds += last_sims[k].seconds;
       total += last_res[k].error;
     }
-    if (!ok || !std::isfinite(total)) return kHuge;
+    if (!ok || !std::isfinite(total)) {
+      if (failed_evaluations++ == 0) {
+        std::string at;
+        for (int k = 0; k < dim; ++k)
+          at += StrCat(k ? ", " : "", fit[k].path, " = ", values[k]);
+        for (std::size_t k = 0; k < nf && first_failure.empty(); ++k)
+          if (!last_sims[k].ok)
+            first_failure = StrCat(at, ": frame '", rec.frames[loaded[k]].name, "' ",
+                                   last_sims[k].status);
+        if (first_failure.empty()) first_failure = StrCat(at, ": the error is not finite");
+      }
+      return kHuge;
+    }
     return total / static_cast<double>(nf);
   };
 
@@ -648,11 +664,19 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       hn(i, j) = hu(i, j) / (fit[i].NaturalPerUnit() * fit[j].NaturalPerUnit());
   result.hessian = hn;
 
+  const bool stencil_failed = (hu.array().abs() >= 1e200).any() || !hu.allFinite();
   // 6. The optimum again, for the residuals (and the warm state of the scenes).
   result.error = evaluate(u_best);
   result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));
   ++evaluations;
   result.evaluations = evaluations;
+  result.failed_evaluations = failed_evaluations;
+  if (failed_evaluations > 0) {
+    result.warnings.push_back(StrCat(failed_evaluations, " of ", evaluations,
+                                     " evaluations found no equilibrium in some frame and "
+                                     "counted as +huge (the first: ", first_failure, ")"));
+    Log(options, result.warnings.back());
+  }
   result.seconds = Seconds(t_start);
   result.seconds_per_evaluation = Seconds(t_fit) / evaluations;
   result.threads = pool.size();
@@ -697,7 +721,10 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     const double range_sigma = fit[k].scale == ParameterScale::kLog
                                    ? s_nat / fit[k].NaturalPerUnit()
                                    : s_nat / (fit[k].upper - fit[k].lower);
-    if (!pd) {
+    if (stencil_failed) {
+      p.identifiable = false;
+      p.note = "an evaluation of the Hessian stencil found no equilibrium";
+    } else if (!pd) {
       p.identifiable = false;
       p.note = "the error is flat or not convex here (Hessian not positive definite)";
     } else if (range_sigma > 0.5) {
@@ -871,6 +898,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   j["starts"] = starts;
   j["iterations"] = static_cast<int>(r.optimizer.trace.size());
   j["evaluations"] = r.evaluations;
+  j["failed_evaluations"] = r.failed_evaluations;
   j["seconds"] = r.seconds;
   j["setup_seconds"] = r.setup_seconds;
   j["seconds_per_evaluation"] = r.seconds_per_evaluation;

@@ -146,6 +146,28 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_EQ(scene->FindField("object/loader.filename")->ValueString(), rec.mesh_file.string());
 }
 
+// A Newton capped at one iteration finds no equilibrium from the rest shape: those
+// evaluations count as +huge, and the result says so (a warning naming the first, the count,
+// and no uncertainty claimed from a stencil that failed) instead of a silent fit.
+TEST(Calibrate, EvaluationsWithoutEquilibriumAreCountedAndWarned) {
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "failing";
+  const Recording rec = MakeRecording(dir, Truth{});
+  CalibrationOptions o;
+  o.optimizer.starts = 1;
+  o.optimizer.max_evaluations = 8;
+  o.sets = {{"object/solver.maxIterations", "1"}};
+  const CalibrationResult r = Calibrate(rec, o);
+  EXPECT_GT(r.failed_evaluations, 0);
+  EXPECT_LE(r.failed_evaluations, r.evaluations);
+  bool warned = false;
+  for (const std::string& w : r.warnings)
+    warned = warned || (w.find("found no equilibrium") != std::string::npos &&
+                        w.find("max_iterations") != std::string::npos &&
+                        w.find("object/fem.youngModulus = ") != std::string::npos);
+  EXPECT_TRUE(warned);
+  for (const auto& p : r.parameters) EXPECT_FALSE(p.identifiable);
+}
+
 // The frames are solved on several threads (each with its own scene and renderer) and their
 // errors summed in frame order, with OpenBLAS single-threaded throughout: the thread count
 // must not change a single bit of the result, nor the evaluation sequence.

@@ -123,6 +123,9 @@ struct CalibrationResult {
   std::vector<FrameFit> frames;
   NelderMeadResult optimizer;
   int evaluations = 0;  ///< objective calls (starts + Hessian)
+  /// Evaluations where a frame's solve found no equilibrium (e = +huge); a warning names the
+  /// first.
+  int failed_evaluations = 0;
   double seconds = 0, seconds_per_evaluation = 0;
   double setup_seconds = 0;  ///< filtering, alignment, scenes
   /// Time in the evaluations, summed over the threads (with 2 threads up to twice the wall time).
