@@ -190,8 +190,9 @@ void CalibrationSolver::Rebuild() {
   o.force_tolerance = forceTolerance.value();
   o.displacement_tolerance = displacementTolerance.value();
   o.linear_solver = fem::ToLinearSolverKind(linearSolver.value());
+  o.estimate_next_increment = estimateIncrement.value();
   const auto key = std::make_tuple(o.max_iterations, o.force_tolerance, o.displacement_tolerance,
-                                   o.linear_solver);
+                                   o.linear_solver, o.estimate_next_increment);
   if (newton_ != nullptr && key == newton_key_) {
     newton_->Rebind(*body_);  // only the model changed: keep the factorisations
   } else {

@@ -131,6 +131,7 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
   load = std::max(load, norm_f);
   if (!(load > 0)) load = 1;
   const bool use_energy = body_->fem().method() != FemMethod::kLarge;
+  double last_increment = -1;  // of the previous iteration, none yet
   for (int it = 0; it < options_.max_iterations; ++it) {
     report.iterations = it + 1;
     if (!std::isfinite(norm_f)) {
@@ -178,8 +179,14 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
     std::swap(f_, f_trial_);
     report.increment = alpha * dx_.lpNorm<Eigen::Infinity>() / length_;
     report.residual = norm_f / load;
+    // A full step at least halving the previous one: the next is estimated at this rate.
+    const bool estimate = options_.estimate_next_increment && alpha == 1 &&
+                          last_increment > 0 && report.increment <= 0.5 * last_increment;
+    const double increment =
+        estimate ? report.increment * (report.increment / last_increment) : report.increment;
+    last_increment = report.increment;
     if (report.residual <= options_.force_tolerance &&
-        report.increment <= options_.displacement_tolerance) {
+        increment <= options_.displacement_tolerance) {
       report.status = NewtonStatus::kConverged;
       break;
     }

@@ -195,6 +195,44 @@ TEST(StaticNewton, ReportsNonConvergenceWithoutThrowing) {
   EXPECT_EQ(r.iterations, 1);
 }
 
+// The increment test on the next step, estimated at the last step's rate, skips the iteration
+// that only confirms convergence, and the result still meets the displacement tolerance
+// against a solve to round-off: a cantilever bent to large rotation under its weight.
+TEST(StaticNewton, EstimatedNextIncrementStopsEarlierWithinTheTolerance) {
+  const TetMesh mesh = MakeRegularGridTetMesh({9, 3, 3}, {0, 0, 0}, {4, 1, 1});
+  TetFemParameters p = Material(FemMethod::kPolar);
+  p.young_modulus = 2e4;
+  SoftBody body(mesh, p, LumpedMassFromDensity(mesh, 100));
+  body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(0.01, 2, 2)));
+  body.SetGravity(Vec3(0, 0, -9.81));
+  const double length = std::sqrt(16.0 + 1 + 1);  // the rest bounding-box diagonal
+  auto solve = [&](double tolerance, bool estimate, NewtonReport* report) {
+    StaticNewtonOptions o;
+    o.force_tolerance = o.displacement_tolerance = tolerance;
+    o.estimate_next_increment = estimate;
+    StaticNewtonSolver solver(body, o);
+    SoftBodyState state = body.RestState();
+    *report = solver.Solve(state);
+    EXPECT_EQ(report->status, NewtonStatus::kConverged);
+    return state.x;
+  };
+  NewtonReport exact, plain, estimated;
+  const Eigen::VectorXd reference = solve(1e-12, false, &exact);
+  const double tip_sag = (body.RestState().x - reference).lpNorm<Eigen::Infinity>();
+  ASSERT_GT(tip_sag, 0.5);  // large rotation: the tip sags by more than half the thickness
+  for (double tolerance : {1e-5, 1e-6, 1e-7, 1e-8}) {
+    const Eigen::VectorXd x_plain = solve(tolerance, false, &plain);
+    const Eigen::VectorXd x_estimated = solve(tolerance, true, &estimated);
+    // Measured: 9 -> 8, 10 -> 9, 10 -> 9; at 1e-8 the force test binds (10 both).
+    if (tolerance > 5e-8) {
+      EXPECT_LT(estimated.iterations, plain.iterations) << tolerance;
+    }
+    EXPECT_LE(estimated.iterations, plain.iterations) << tolerance;
+    EXPECT_LE((x_estimated - reference).lpNorm<Eigen::Infinity>(), tolerance * length);
+    EXPECT_LE((x_plain - reference).lpNorm<Eigen::Infinity>(), tolerance * length);
+  }
+}
+
 // A solver rebound to a body rebuilt with another E keeps its symbolic analysis and reaches the
 // same equilibrium as a fresh solver; a cantilever's sag under its weight scales as 1 / E.
 TEST(StaticNewton, RebindToARebuiltBodyKeepsTheAnalysisAndGivesTheFreshSolution) {

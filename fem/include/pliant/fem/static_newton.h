@@ -39,6 +39,10 @@ struct StaticNewtonOptions {
   CgOptions cg{2000, 1e-10, 1e-300};  ///< for kCg (Jacobi-preconditioned)
   FactorPcgOptions factor_pcg{1e-10, 100, 12};
   double linear_tolerance_min = 1e-12;  ///< floor of eta for kCg / kFactorPcg
+  /// The increment test on the next step instead of the last one, estimated at the last
+  /// step's rate: |dx_k| |dx_k| / |dx_{k-1}| (a linear rate; Newton's is quadratic, so the
+  /// real next step is smaller). Saves the iteration that only confirms convergence.
+  bool estimate_next_increment = false;
 };
 
 struct NewtonReport {
