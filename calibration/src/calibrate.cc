@@ -639,12 +639,15 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   const double h = options.hessian_step;
   Eigen::VectorXd c = u_best;
   for (int i = 0; i < dim; ++i) c[i] = std::clamp(c[i], h, 1.0 - h);
+  bool stencil_failed = false;  // a stencil point found no equilibrium: no curvature there
   auto at = [&](int i, double di, int j, double dj) {
     Eigen::VectorXd u = c;
     if (i >= 0) u[i] += di;
     if (j >= 0) u[j] += dj;
     ++evaluations;
-    return evaluate(u);
+    const double value = evaluate(u);
+    stencil_failed = stencil_failed || value >= kHuge;
+    return value;
   };
   const double f0 = at(-1, 0, -1, 0);
   Eigen::MatrixXd hu(dim, dim);
@@ -664,7 +667,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       hn(i, j) = hu(i, j) / (fit[i].NaturalPerUnit() * fit[j].NaturalPerUnit());
   result.hessian = hn;
 
-  const bool stencil_failed = (hu.array().abs() >= 1e200).any() || !hu.allFinite();
   // 6. The optimum again, for the residuals (and the warm state of the scenes).
   result.error = evaluate(u_best);
   result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));

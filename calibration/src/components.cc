@@ -5,7 +5,6 @@
 #include <cmath>
 
 #include <Eigen/Geometry>
-#include <Eigen/QR>
 
 #include "pliant/core/node.h"
 #include "pliant/core/registry.h"
@@ -108,72 +107,10 @@ bool CalibrationSolver::OnlyMaterialChanged() const {
   return any;
 }
 
-std::vector<double> CalibrationSolver::ParameterValues() const {
-  std::vector<double> p;
-  for (const auto& entry : watched_) entry.first->VisitNumbers([&p](double v) { p.push_back(v); });
-  const fem::Vec3 g = node()->context_gravity();
-  p.insert(p.end(), g.data(), g.data() + 3);
-  return p;
-}
-
-bool CalibrationSolver::PredictStart(const std::vector<double>& p, Eigen::VectorXd* x) const {
-  std::vector<const Equilibrium*> kept;
-  for (const Equilibrium& e : equilibria_)
-    if (e.parameters.size() == p.size() && e.x.size() == sim_.x.size()) kept.push_back(&e);
-  if (kept.empty()) return false;
-  // Each number scaled by its magnitude (moduli in Pa beside ratios), then the nearest kept
-  // solve is the base and the next nearest whose offsets are independent span the step.
-  const int n = static_cast<int>(p.size());
-  Eigen::VectorXd scale = Eigen::VectorXd::Ones(n);
-  for (int j = 0; j < n; ++j) {
-    double m = std::abs(p[j]);
-    for (const Equilibrium* e : kept) m = std::max(m, std::abs(e->parameters[j]));
-    if (m > 0) scale[j] = m;
-  }
-  auto offset = [&](const std::vector<double>& a, const std::vector<double>& b) {
-    Eigen::VectorXd d(n);
-    for (int j = 0; j < n; ++j) d[j] = (a[j] - b[j]) / scale[j];
-    return d;
-  };
-  std::vector<std::pair<double, const Equilibrium*>> order;
-  for (const Equilibrium* e : kept) order.push_back({offset(p, e->parameters).norm(), e});
-  std::stable_sort(order.begin(), order.end(),
-                   [](const auto& a, const auto& b) { return a.first < b.first; });
-  const Equilibrium& base = *order.front().second;
-  const Eigen::VectorXd q = offset(p, base.parameters);
-  if (q.norm() == 0) {  // these very values were solved before
-    *x = base.x;
-    return true;
-  }
-  std::vector<Eigen::VectorXd> basis;  // orthonormal, for the independence test
-  std::vector<int> used;
-  Eigen::MatrixXd d(n, 0);
-  for (std::size_t i = 1; i < order.size(); ++i) {
-    const Eigen::VectorXd di = offset(order[i].second->parameters, base.parameters);
-    Eigen::VectorXd r = di;
-    for (const Eigen::VectorXd& b : basis) r -= b.dot(r) * b;
-    if (di.norm() == 0 || r.norm() <= 1e-3 * di.norm()) continue;
-    basis.push_back(r / r.norm());
-    used.push_back(static_cast<int>(i));
-    d.conservativeResize(n, d.cols() + 1);
-    d.col(d.cols() - 1) = di;
-  }
-  if (used.empty()) return false;
-  const Eigen::VectorXd c = d.colPivHouseholderQr().solve(q);
-  // Far extrapolations are no prediction (and may invert elements): the warm start instead.
-  if (!c.allFinite() || c.cwiseAbs().maxCoeff() > 4) return false;
-  *x = base.x;
-  for (std::size_t k = 0; k < used.size(); ++k)
-    *x += c[static_cast<int>(k)] * (order[used[k]].second->x - base.x);
-  return true;
-}
-
 void CalibrationSolver::BwdInit() {
   Rebuild();
   rebuilds.set(0);
   materialUpdates.set(0);
-  predictedStarts.set(0);
-  equilibria_.clear();
 }
 
 void CalibrationSolver::Rebuild() {
@@ -220,28 +157,8 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
     }
   }
   CopyStateIn();
-  std::vector<double> p;
-  if (!warmStart.value()) {
-    sim_.x = body_->RestState().x;
-  } else if (predictStart.value()) {
-    p = ParameterValues();
-    Eigen::VectorXd guess;
-    if (PredictStart(p, &guess)) {
-      f_scratch_.resize(sim_.x.size());
-      body_->ComputeForce(sim_.x, f_scratch_);
-      const double warm = f_scratch_.norm();
-      body_->ComputeForce(guess, f_scratch_);
-      if (f_scratch_.norm() < warm) {
-        sim_.x = guess;
-        predictedStarts.set(predictedStarts.value() + 1);
-      }
-    }
-  }
+  if (!warmStart.value()) sim_.x = body_->RestState().x;
   const fem::NewtonReport r = newton_->Solve(sim_);
-  if (r.status == fem::NewtonStatus::kConverged && !p.empty()) {
-    if (equilibria_.size() == kKeptEquilibria) equilibria_.erase(equilibria_.begin());
-    equilibria_.push_back({std::move(p), sim_.x});
-  }
   sim_.v.setZero();
   CopyStateOut();
   const std::string outcome(fem::NewtonStatusName(r.status));

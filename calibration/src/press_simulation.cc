@@ -302,7 +302,6 @@ FrameSimulation PressSimulation::SimulateFrame(int k) {
   auto* dof = scene.Find<fem::MechanicalObject>("object/dof");
   if (!solver->valid() || cold_start_) {  // from the rest shape
     solver->SetValid();
-    solver->ForgetEquilibria();
     dof->position.set(scene.Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
   }
   scene.Step();

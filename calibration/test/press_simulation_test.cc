@@ -135,44 +135,6 @@ TEST_F(PressSimulationTest, EqualsADirectNewtonSolveAndFollowsSetField) {
   EXPECT_LE(out[0].newton_iterations, 1);
 }
 
-// Evaluations along a line in (E, nu): from the third on, the affine extrapolation of the
-// last two equilibria (error O(step^2)) starts nearer the new equilibrium than the last one
-// (O(step)), so every solve from the third on starts from it; the equilibria are those of
-// the warm start from the last one, reached in fewer Newton iterations.
-TEST_F(PressSimulationTest, PredictedStartsReachTheSameEquilibriaInFewerIterations) {
-  const Recording r = MakeBoxRecording(dir_, 0.2);
-  const int steps = 8;
-  std::vector<std::vector<std::vector<Eigen::Vector3d>>> states(2);
-  int iterations[2] = {0, 0};
-  int predicted[2] = {0, 0};
-  for (int predict = 0; predict < 2; ++predict) {
-    PressSimulation sim(r, {1}, DefaultPressTemplate(), "press.xml", dir_.string(),
-                        DefaultFitParameters(),
-                        {{"object/solver.predictStart", predict ? "true" : "false"},
-                         {"object/solver.forceTolerance", "1e-11"},
-                         {"object/solver.displacementTolerance", "1e-11"}});
-    for (int k = 0; k < steps; ++k) {
-      Eigen::VectorXd v(2);
-      v << 5000 + 150 * k, 0.30 + 0.004 * k;
-      sim.SetParameters(v);
-      const auto out = sim.Simulate();
-      ASSERT_TRUE(out[0].ok) << out[0].status;
-      if (k > 0) iterations[predict] += out[0].newton_iterations;  // the first is from rest
-      states[predict].push_back(out[0].positions);
-    }
-    predicted[predict] =
-        sim.scene(0).Find<CalibrationSolver>("object/solver")->predictedStarts.value();
-  }
-  const int load_node = r.frames[1].loads[0].node;
-  const double sag = (states[0][0][load_node] - r.mesh.points[load_node]).norm();
-  ASSERT_GT(sag, 1e-3);
-  for (int k = 0; k < steps; ++k)
-    EXPECT_LT(MaxDifference(states[0][k], states[1][k]), 1e-8 * sag) << "step " << k;
-  EXPECT_EQ(predicted[0], 0);
-  EXPECT_EQ(predicted[1], steps - 2);
-  EXPECT_LT(iterations[1], iterations[0]);
-}
-
 TEST_F(PressSimulationTest, AnyNumericFieldCanBeFitted) {
   const Recording r = MakeBoxRecording(dir_, 0.2);
   // The load radius is a scene field as well: a point load (radius 0) sags deeper.

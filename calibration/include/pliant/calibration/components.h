@@ -21,14 +21,9 @@
 //    those components; a change of the force field's youngModulus, poissonRatio or
 //    youngModulusPerElement alone is applied in place, SoftBody::SetMaterial, the common case
 //    of a calibration); the CHOLMOD symbolic analysis is kept across rebuilds (same pattern),
-//    and each solve starts from the last equilibrium in the MechanicalObject (warm start), or
-//    from the affine extrapolation of the last equilibria over the parameter values when that
-//    has the smaller residual (predictStart): x(p) ~ x_0 + sum_i c_i (x_i - x_0) with
-//    p - p_0 = sum_i c_i (p_i - p_0) over the nearest affinely independent earlier solves. A
-//    Nelder-Mead simplex moves by a few percent, where the equilibria are nearly affine in the
-//    parameters: the predicted start leaves Newton less to do than the last equilibrium.
+//    and each solve starts from the last equilibrium in the MechanicalObject (warm start).
 //    The increment test looks at the next Newton step, estimated at the last one's rate
-//    (estimateIncrement; StaticNewtonOptions::estimate_next_increment): 9 % fewer iterations.
+//    (estimateIncrement; StaticNewtonOptions::estimate_next_increment): 10 % fewer iterations.
 //    A failed solve never throws: status says why and the component is marked invalid.
 #pragma once
 
@@ -38,8 +33,6 @@
 #include <memory>
 #include <tuple>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/linear_solvers.h"
@@ -81,9 +74,6 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                "Converged when the next Newton step, estimated at the last step's rate, is "
                "below displacementTolerance (saves the step that only confirms it; false: the "
                "last step itself must be)");
-  PLIANT_FIELD(bool, predictStart, true, "",
-               "Start from the affine extrapolation of the last equilibria over the parameters "
-               "when its force residual is below the last equilibrium's (needs warmStart)");
   PLIANT_FIELD(fem::LinearSolverOption, linearSolver, fem::LinearSolverOption::factor_pcg, "",
                "Newton's linear solves: factor_pcg (CG preconditioned by the last CHOLMOD "
                "factor, kept across evaluations: nearby parameters change K little), cholmod "
@@ -101,9 +91,6 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                "Output: changes of the force field's moduli / Poisson ratio only, applied to "
                "the model in place (no rebuild)",
                .kind = core::FieldKind::kOutput);
-  PLIANT_FIELD(int, predictedStarts, 0, "",
-               "Output: solves started from the extrapolated equilibrium (predictStart)",
-               .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, analyses, 0, "", "Output: CHOLMOD symbolic analyses so far",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, factorizations, 0, "", "Output: CHOLMOD numeric factorisations so far",
@@ -111,20 +98,8 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
 
   void BwdInit() override;
   void Solve(const core::StepContext& context) override;
-  /// Drops the equilibria kept for predictStart (the caller restarts from the rest shape and
-  /// wants no start that depends on earlier solves).
-  void ForgetEquilibria() { equilibria_.clear(); }
 
  private:
-  // One converged solve: every number of the watched fields (and the gravity), and x.
-  struct Equilibrium {
-    std::vector<double> parameters;
-    Eigen::VectorXd x;
-  };
-  static constexpr std::size_t kKeptEquilibria = 8;
-  std::vector<double> ParameterValues() const;
-  // The extrapolated start for `p` from equilibria_, or false when there is none.
-  bool PredictStart(const std::vector<double>& p, Eigen::VectorXd* x) const;
   void Watch();
   bool ModelChanged() const;
   bool OnlyMaterialChanged() const;
@@ -134,8 +109,6 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
   // Rebound to each rebuilt body: keeps the CHOLMOD analysis and the last factor.
   std::unique_ptr<fem::StaticNewtonSolver> newton_;
   std::tuple<int, double, double, fem::LinearSolverKind, bool> newton_key_;  // its options
-  std::vector<Equilibrium> equilibria_;  // oldest first, at most kKeptEquilibria
-  Eigen::VectorXd f_scratch_;
 };
 
 }  // namespace pliant::calibration

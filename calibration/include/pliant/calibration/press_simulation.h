@@ -93,15 +93,13 @@ class PressSimulation {
   ~PressSimulation();
 
   /// Sets the fitted fields to `values` (physical units, one per parameter) in every scene.
-  /// The next Simulate warm-starts (from the last equilibrium, or from the solver's
-  /// extrapolation of the last equilibria, CalibrationSolver.predictStart) if the unit-cube
-  /// step from the last values is at most `warm_start_radius` (max norm), else starts from the
-  /// rest shape: from far away Newton may reach another equilibrium (elements inverted under a
-  /// point load), which would make the error depend on the evaluation order. A radius of 0.25
-  /// (a whole simplex of the default size) saved 20 % of the Newton iterations and left the
-  /// synthetic fits unchanged, but on the CalculiX patch cylinder a warm start 5x stiffer than
-  /// the new E reached another equilibrium (e 3.9e-7 m^2 where a start from rest gives 1.0e-6):
-  /// the radius stays 0.02.
+  /// The next Simulate warm-starts from the last equilibrium if the unit-cube step from the
+  /// last values is at most `warm_start_radius` (max norm), else starts from the rest shape:
+  /// from far away Newton may reach another equilibrium (elements inverted under a point
+  /// load), which would make the error depend on the evaluation order. A radius of 0.25 (a
+  /// whole simplex of the default size) left the synthetic fits unchanged, but on the CalculiX
+  /// patch cylinder a warm start 5x stiffer than the new E reached another equilibrium (e
+  /// 3.9e-7 m^2 where a start from rest gives 1.0e-6): the radius stays 0.02.
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
