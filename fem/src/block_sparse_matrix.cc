@@ -113,13 +113,25 @@ inline void TransposedProduct(const double* __restrict b, const RowVector& x,
 
 BlockSparseMatrix BlockSparseMatrix::FromTetrahedra(int num_nodes,
                                                     std::span<const Tetra> tetrahedra) {
-  PLIANT_ASSERT(num_nodes >= 0);
+  static_assert(sizeof(Tetra) == 4 * sizeof(int), "Tetra must be 4 packed ints");
+  return FromElements(num_nodes, {tetrahedra.empty() ? nullptr : tetrahedra.front().data(),
+                                  4 * tetrahedra.size()},
+                      4);
+}
+
+BlockSparseMatrix BlockSparseMatrix::FromElements(int num_nodes,
+                                                  std::span<const int> element_nodes,
+                                                  int nodes_per_element) {
+  PLIANT_ASSERT(num_nodes >= 0 && nodes_per_element > 0 &&
+                element_nodes.size() % nodes_per_element == 0);
   std::vector<std::vector<int>> adjacency(num_nodes);
   for (int i = 0; i < num_nodes; ++i) adjacency[i].push_back(i);
-  for (const Tetra& t : tetrahedra) {
-    for (int a = 0; a < 4; ++a) {
+  const int k = nodes_per_element;
+  for (std::size_t e = 0; e < element_nodes.size(); e += k) {
+    const int* t = element_nodes.data() + e;
+    for (int a = 0; a < k; ++a) {
       PLIANT_ASSERT(t[a] >= 0 && t[a] < num_nodes);
-      for (int b = 0; b < 4; ++b)
+      for (int b = 0; b < k; ++b)
         if (t[b] > t[a]) adjacency[t[a]].push_back(t[b]);
     }
   }

@@ -5,6 +5,7 @@
 
 #include "pliant/core/registry.h"
 #include "pliant/fem/cylinder_mesh.h"
+#include "pliant/fem/mesh_refine.h"
 
 namespace pliant::fem {
 namespace {
@@ -19,6 +20,11 @@ std::filesystem::path Resolve(const core::Component& component, const std::strin
 }  // namespace
 
 void VolumeMeshComponent::Publish(TetMesh mesh) {
+  if (elementOrder.value() == 2 && !mesh.quadratic()) {
+    PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), elementOrder.location(), Describe(),
+                       ": elementOrder = 2 needs tetrahedra to promote");
+    mesh = QuadraticTetMesh(mesh);
+  }
   mesh_ = std::move(mesh);
   position.set(mesh_.points);
   tetrahedra.set(mesh_.tetrahedra);

@@ -33,6 +33,13 @@ Tetra Positive(const TetMesh& mesh, Tetra t) {
   return t;
 }
 
+void ContinueTags(const TetMesh& in, TetMesh* out) {
+  if (in.node_tags.empty()) return;
+  out->node_tags = in.node_tags;
+  long next = *std::max_element(in.node_tags.begin(), in.node_tags.end());
+  while (out->node_tags.size() < out->points.size()) out->node_tags.push_back(++next);
+}
+
 TetMesh SubdivideOnce(const TetMesh& in) {
   TetMesh out;
   out.points = in.points;
@@ -72,15 +79,37 @@ TetMesh SubdivideOnce(const TetMesh& in) {
     out.triangles.insert(out.triangles.end(),
                          {{f[0], m01, m20}, {m01, f[1], m12}, {m20, m12, f[2]}, {m01, m12, m20}});
   }
-  if (!in.node_tags.empty()) {
-    out.node_tags = in.node_tags;
-    long next = *std::max_element(in.node_tags.begin(), in.node_tags.end());
-    while (out.node_tags.size() < out.points.size()) out.node_tags.push_back(++next);
-  }
+  ContinueTags(in, &out);
   return out;
 }
 
 }  // namespace
+
+TetMesh QuadraticTetMesh(const TetMesh& mesh) {
+  PLIANT_CHECK_INPUT(!mesh.quadratic(), core::SourceLocation{},
+                     "QuadraticTetMesh: the mesh is quadratic already");
+  TetMesh out;
+  out.points = mesh.points;
+  out.tetrahedra = mesh.tetrahedra;
+  out.edge_nodes.reserve(mesh.tetrahedra.size());
+  Midpoints mid(&out);
+  for (const Tetra& t : mesh.tetrahedra) {
+    TetraEdges e;
+    // The same insertion order as SubdivideOnce: the same midpoint indices.
+    for (int k = 0; k < 6; ++k) e[k] = mid(t[kTetEdges[k][0]], t[kTetEdges[k][1]]);
+    out.edge_nodes.push_back(e);
+  }
+  const std::vector<Triangle> surface = ExtractBoundary(mesh).triangles;
+  out.triangles.reserve(4 * surface.size());
+  for (const Triangle& f : surface) {
+    // Boundary edges are tetrahedron edges: no new point.
+    const int m01 = mid(f[0], f[1]), m12 = mid(f[1], f[2]), m20 = mid(f[2], f[0]);
+    out.triangles.insert(out.triangles.end(),
+                         {{f[0], m01, m20}, {m01, f[1], m12}, {m20, m12, f[2]}, {m01, m12, m20}});
+  }
+  ContinueTags(mesh, &out);
+  return out;
+}
 
 TetMesh SubdivideTetMesh(const TetMesh& mesh, int levels) {
   PLIANT_ASSERT(levels >= 0, "SubdivideTetMesh: levels must be >= 0");

@@ -85,6 +85,10 @@ BoundarySurface ExtractBoundary(const TetMesh& mesh) {
   return out;
 }
 
+std::vector<Triangle> SurfaceTriangles(const TetMesh& mesh) {
+  return mesh.quadratic() ? mesh.triangles : ExtractBoundary(mesh).triangles;
+}
+
 std::vector<int> BoundaryVertices(const std::vector<Triangle>& triangles) {
   std::vector<int> v;
   v.reserve(triangles.size() * 3);

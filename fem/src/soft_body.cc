@@ -15,8 +15,15 @@ SoftBody::SoftBody(const TetMesh& mesh, const TetFemParameters& fem,
   PLIANT_CHECK_INPUT((node_mass.array() > 0).all(), core::SourceLocation{},
                      "mass: every node mass must be positive (a node outside all tetrahedra?)");
   mass_ = ExpandToDofs(node_mass);
-  pattern_ = BlockSparseMatrix::FromTetrahedra(fem_.num_nodes(), mesh.tetrahedra);
-  slots_ = fem_.ElementSlots(pattern_);
+  if (mesh.quadratic()) {
+    quadratic_.emplace(mesh, fem);
+    quadratic_data_ = quadratic_->MakeData();
+    pattern_ = quadratic_->MakePattern();
+    quadratic_slots_ = quadratic_->ElementSlots(pattern_);
+  } else {
+    pattern_ = BlockSparseMatrix::FromTetrahedra(fem_.num_nodes(), mesh.tetrahedra);
+    slots_ = fem_.ElementSlots(pattern_);
+  }
   contact_nodes_.reserve(fem_.num_nodes());
 }
 
@@ -78,7 +85,13 @@ SoftBodyState SoftBody::RestState() const {
 void SoftBody::ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
   f.setZero();
-  fem_.AddForce(x, data_, f);
+  if (quadratic_) {
+    quadratic_->AddForce(x, quadratic_data_, f);
+    data_.num_inverted = quadratic_data_.num_inverted;
+    data_.energy = quadratic_data_.energy;
+  } else {
+    fem_.AddForce(x, data_, f);
+  }
   AddNodalForces(x, f);
 }
 
@@ -88,14 +101,20 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   f.setZero();
   a.SetZero();
-  fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a);
+  if (quadratic_) {
+    quadratic_->AddForceAndStiffness(x, quadratic_data_, f, k_factor, quadratic_slots_, a);
+    data_.num_inverted = quadratic_data_.num_inverted;
+    data_.energy = quadratic_data_.energy;
+  } else {
+    fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a);
+  }
   AddNodalForces(x, f);
   AddContactStiffness(k_factor, a);
 }
 
 void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
                                         double k_factor, BlockSparseMatrix& a, ThreadPool* pool) {
-  if (pool == nullptr || pool->size() == 1) {
+  if (pool == nullptr || pool->size() == 1 || quadratic_) {
     ComputeForceAndStiffness(x, f, k_factor, a);
     return;
   }
@@ -143,7 +162,10 @@ void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
 void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseMatrix& a) const {
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   a.SetZero();
-  fem_.AddStiffness(data_, kind, k_factor, slots_, a);
+  if (quadratic_)
+    quadratic_->AddStiffness(quadratic_data_, kind, k_factor, quadratic_slots_, a);
+  else
+    fem_.AddStiffness(data_, kind, k_factor, slots_, a);
   AddContactStiffness(k_factor, a);
 }
 

@@ -38,6 +38,26 @@ TEST(MeshComponents, GmshLoaderPublishesTheMesh) {
   EXPECT_TRUE(loader.flippedTetrahedra.value().empty());
 }
 
+// elementOrder 2: two tetrahedra sharing a face have 9 edges, so 5 + 9 nodes; the corner
+// tetrahedra and tags stay; the 6 boundary faces become 24 triangles over all 14 nodes.
+TEST(MeshComponents, ElementOrderTwoPromotesToQuadraticTetrahedra) {
+  MeshGmshLoader loader;
+  Declare(loader, "loader", 3);
+  loader.SetAttribute("filename", "two_tets_22.msh", loader.location());
+  loader.SetAttribute("elementOrder", "2", loader.location());
+  loader.Init();
+  EXPECT_EQ(loader.position.value().size(), 14u);
+  EXPECT_EQ(loader.FindField("tetrahedra")->ValueString(), "0 1 2 3 1 2 3 4");
+  EXPECT_EQ(loader.triangles.value().size(), 24u);
+  EXPECT_TRUE(loader.mesh().quadratic());
+  EXPECT_EQ(loader.mesh().edge_nodes.size(), 2u);
+  EXPECT_EQ(loader.nodeTags.value().size(), 14u);
+  EXPECT_EQ(loader.nodeTags.value()[5], 51);
+  EXPECT_NE(InputErrorOf([&] { loader.SetAttribute("elementOrder", "3", loader.location()); })
+                .find("scene.xml:3: error:"),
+            std::string::npos);
+}
+
 TEST(MeshComponents, GmshLoaderErrors) {
   MeshGmshLoader loader;
   Declare(loader, "loader", 4);

@@ -44,6 +44,10 @@ class BlockSparseMatrix {
   /// Pattern of the node graph of `tetrahedra` over `num_nodes` nodes (every node has its
   /// diagonal block, even if isolated). Values are zero.
   static BlockSparseMatrix FromTetrahedra(int num_nodes, std::span<const Tetra> tetrahedra);
+  /// The same for elements of `nodes_per_element` nodes each, listed one after the other in
+  /// `element_nodes` (e.g. the 10 nodes of quadratic tetrahedra).
+  static BlockSparseMatrix FromElements(int num_nodes, std::span<const int> element_nodes,
+                                        int nodes_per_element);
 
   int num_block_rows() const { return n_; }
   int rows() const { return 3 * n_; }

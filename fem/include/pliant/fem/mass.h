@@ -10,7 +10,10 @@ namespace pliant::fem {
 
 /// SOFA's DiagonalMass with massDensity on a tetrahedral topology: each tetrahedron gives
 /// density * volume / 4 to each of its vertices. density in kg/m^3. Throws core::InputError for
-/// a non-positive density. #V values.
+/// a non-positive density. #V values. For a quadratic mesh, the diagonal of the 10-node
+/// element's consistent mass scaled to the element's mass (HRZ lumping [Hinton, Rock &
+/// Zienkiewicz 1976]): 1/36 of it at each corner and 4/27 at each mid-edge node (the row sums
+/// of the consistent mass would give the corners negative masses).
 Eigen::VectorXd LumpedMassFromDensity(const TetMesh& mesh, double density);
 
 /// SOFA's UniformMass with totalMass: every node gets total_mass / #V (kg).

@@ -22,6 +22,10 @@ using core::FieldKind;
 /// The outputs every volume-mesh component publishes.
 class VolumeMeshComponent : public core::Component {
  public:
+  PLIANT_FIELD(int, elementOrder, 1, "",
+               "1: linear tetrahedra as given; 2: promoted to quadratic 10-node ones (a node at "
+               "each edge midpoint, numbered after the given nodes; the surface split in four)",
+               .min = 1.0, .max = 2.0);
   PLIANT_FIELD(std::vector<Vec3>, position, {}, "m", "Output: rest positions of the nodes",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(std::vector<Tetra>, tetrahedra, {}, "",

@@ -17,4 +17,15 @@ namespace pliant::fem {
 /// largest one.
 TetMesh SubdivideTetMesh(const TetMesh& mesh, int levels = 1);
 
+/// `mesh` (linear) promoted to quadratic 10-node tetrahedra: the same tetrahedra as corners,
+/// a node at the midpoint of every edge (straight edges), numbered after the vertices exactly as
+/// SubdivideTetMesh(mesh, 1) numbers its midpoints, listed in `edge_nodes`. The triangles are
+/// the boundary of the tetrahedra (ExtractBoundary; the source's triangles are dropped), each
+/// split in four along its mid-edge nodes, so that every surface node is a triangle vertex: the
+/// surface that drawing, contact, visibility and loads see. Node tags continue after the
+/// largest one. Throws core::InputError for a quadratic mesh or a non-manifold one.
+/// Quadratic tetrahedra converge as O(h^2) in energy and do not lock in bending or near
+/// incompressibility the way linear ones do [Zienkiewicz & Taylor, vol. 1, ch. 8].
+TetMesh QuadraticTetMesh(const TetMesh& mesh);
+
 }  // namespace pliant::fem

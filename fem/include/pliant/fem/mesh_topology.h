@@ -33,6 +33,11 @@ struct BoundarySurface {
 /// of them inverted, or the mesh folds over itself); the message names the tetrahedra.
 BoundarySurface ExtractBoundary(const TetMesh& mesh);
 
+/// The outward surface as triangles whose vertices are all the surface nodes: for a quadratic
+/// mesh, its triangles (the boundary split along the mid-edge nodes, QuadraticTetMesh); for a
+/// linear one, ExtractBoundary's.
+std::vector<Triangle> SurfaceTriangles(const TetMesh& mesh);
+
 /// Sorted, unique indices of the vertices used by `triangles`.
 std::vector<int> BoundaryVertices(const std::vector<Triangle>& triangles);
 

@@ -14,6 +14,7 @@
 
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/boundary_conditions.h"
+#include "pliant/fem/quadratic_tetrahedron_fem.h"
 #include "pliant/fem/tet_mesh.h"
 #include "pliant/fem/tetrahedron_fem.h"
 #include "pliant/fem/thread_pool.h"
@@ -30,6 +31,9 @@ struct SoftBodyState {
 class SoftBody {
  public:
   /// node_mass: #V masses (kg), e.g. LumpedMassFromDensity. Throws core::InputError on bad input.
+  /// A quadratic mesh (mesh.quadratic()) gets 10-node elements (QuadraticTetFem): fem() is then
+  /// the linear model of the corner tetrahedra, kept for validation and the rest positions, and
+  /// quadratic() the model that gives the forces and tangents (serial element pass).
   SoftBody(const TetMesh& mesh, const TetFemParameters& fem, const Eigen::VectorXd& node_mass);
 
   // Configuration, before stepping.
@@ -42,12 +46,17 @@ class SoftBody {
   void SetGravity(const Vec3& gravity, bool enabled = true);  ///< m/s^2, acts through the mass
   void SetPlane(std::optional<PenaltyPlane> plane);
   /// New moduli / Poisson ratio, same mesh and method (TetrahedronFem::SetMaterial).
-  void SetMaterial(const TetFemParameters& fem) { fem_.SetMaterial(fem); }
+  void SetMaterial(const TetFemParameters& fem) {
+    fem_.SetMaterial(fem);
+    if (quadratic_) quadratic_->SetMaterial(fem);
+  }
 
   int num_nodes() const { return fem_.num_nodes(); }
   int num_dofs() const { return 3 * fem_.num_nodes(); }
   const TetrahedronFem& fem() const { return fem_; }
   const TetFemData& fem_data() const { return data_; }
+  /// The quadratic elements, or null for linear ones.
+  const QuadraticTetFem* quadratic() const { return quadratic_ ? &*quadratic_ : nullptr; }
   const Eigen::VectorXd& mass() const { return mass_; }          ///< 3N diagonal of M (kg)
   const std::vector<int>& fixed_dofs() const { return fixed_; }  ///< sorted scalar dofs
   const std::vector<PointForce>& point_forces() const { return point_forces_; }
@@ -90,6 +99,9 @@ class SoftBody {
   void AddContactStiffness(double k_factor, BlockSparseMatrix& a) const;
   TetrahedronFem fem_;
   TetFemData data_;
+  std::optional<QuadraticTetFem> quadratic_;
+  QuadraticTetData quadratic_data_;
+  std::vector<QuadraticScatter> quadratic_slots_;
   Eigen::VectorXd mass_;
   std::vector<int> fixed_;  // sorted scalar dofs
   std::vector<PointForce> point_forces_;

@@ -164,6 +164,10 @@ class TetrahedronFem {
   /// Elastic energy (J) at x, for small, polar and svd (conservative); NaN for large.
   double Energy(const Eigen::VectorXd& x) const;
 
+  /// Throws core::InputError unless nu is in (-1, 0.5) and every E (one, or num_elements
+  /// values) is positive and finite.
+  static void CheckMaterial(const TetFemParameters& parameters, std::size_t num_elements);
+
  private:
   template <bool kStiffness>
   void ForceLoop(const Eigen::VectorXd& x, TetFemData& data, Eigen::VectorXd& f, double scale,
@@ -187,7 +191,6 @@ class TetrahedronFem {
   template <bool kStiffness, class Sink>
   static int LargeElementForce(const LargeElement& el, const double* xp, double scale,
                                Mat3& rotation, Sink& sink, double& energy);
-  static void CheckMaterial(const TetFemParameters& parameters, std::size_t num_elements);
   void ApplyMaterial(const TetFemParameters& parameters);  // after CheckMaterial
   int num_nodes_ = 0;
   FemMethod method_;
