@@ -14,6 +14,7 @@
 #include "pliant/calibration/calibrate.h"
 #include "pliant/calibration/recording.h"
 #include "pliant/core/error.h"
+#include "pliant/core/field_traits.h"
 #include "pliant/fem/mesh_io.h"
 #include "pliant/fem/mesh_refine.h"
 
@@ -37,6 +38,7 @@ struct CalibrateArgs {
   bool no_align = false;
   std::string refine_alignment = "none";
   int subdivide = 0;
+  int element_order = 1;
   bool point_to_point = false;
   int refine = 4;
   int threads = 0;
@@ -121,6 +123,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   }
   PLIANT_CHECK_INPUT(a.subdivide >= 0 && a.subdivide <= 2, SourceLocation{"--subdivide"},
                      "subdivide = ", a.subdivide, " must be 0, 1 or 2");
+  PLIANT_CHECK_INPUT(a.element_order == 1 || a.element_order == 2,
+                     SourceLocation{"--element-order"}, "element-order = ", a.element_order,
+                     " must be 1 (linear tetrahedra) or 2 (quadratic)");
   calibration::Recording rec = calibration::LoadRecording(a.recording);
   const std::filesystem::path out =
       a.out.empty() ? std::filesystem::path("calibration-" +
@@ -142,13 +147,30 @@ int RunCalibrate(const CalibrateArgs& a) {
                 << rec.mesh.tetrahedra.size() << " tetrahedra (" << rec.mesh_file.string()
                 << ")\n";
   }
-  const calibration::CalibrationResult r = calibration::Calibrate(rec, o);
+  calibration::CalibrationResult linear;
+  const std::size_t linear_nodes = rec.mesh.points.size();
+  // Quadratic: a linear fit first, then one start from its optimum (CalibrateQuadratic); the
+  // scenes' loaders promote the mesh they load with the same numbering (PressSimulation checks
+  // it node for node).
+  const calibration::CalibrationResult r = a.element_order == 2
+                                               ? calibration::CalibrateQuadratic(rec, o, &linear)
+                                               : calibration::Calibrate(rec, o);
   if (!a.quiet && tty) std::cerr << "\n";
   calibration::WriteCalibrationOutputs(rec, o, r, out, !a.no_pictures);
   bool solved = true;
   for (const auto& f : r.frames) solved = solved && f.solver_status == "converged";
   if (!a.quiet) {
     for (const auto& w : r.warnings) std::cerr << "calibrate: warning: " << w << "\n";
+    if (a.element_order == 2) {
+      std::string values;
+      for (const auto& p : linear.parameters)
+        values += core::StrCat(values.empty() ? "" : ", ", p.parameter.path, " = ",
+                               core::FormatDouble(p.value));
+      std::printf("linear pre-fit in %.1f s (%d evaluations, %.1f ms each): %s; quadratic "
+                  "tetrahedra: %zu -> %zu nodes\n",
+                  linear.seconds, linear.evaluations, 1e3 * linear.seconds_per_evaluation,
+                  values.c_str(), linear_nodes, rec.mesh.points.size());
+    }
     std::printf("calibrated %s in %.1f s (%d evaluations, %.1f ms each, %d threads)\n",
                 a.recording.c_str(), r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation,
                 r.threads);
@@ -211,6 +233,11 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
   cmd->add_option("--subdivide", args->subdivide,
                   "Refine the recording's mesh N times (each tetrahedron into 8) before fitting: "
                   "linear tetrahedra on a coarse mesh are too stiff");
+  cmd->add_option("--element-order", args->element_order,
+                  "1: linear tetrahedra; 2: quadratic (10-node) ones on the same mesh, which do "
+                  "not lock on a coarse mesh: a linear fit, then one quadratic start from its "
+                  "optimum (slower; see docs/calibration.md)")
+      ->capture_default_str();
   cmd->add_option("--refine-alignment", args->refine_alignment,
                   "After the first fit, refine the alignment on all frames and refit: "
                   "'unobserved' only along the motions the rest cloud leaves undetermined (a "

@@ -18,6 +18,7 @@
 #include "pliant/core/error.h"
 #include "pliant/core/field_traits.h"
 #include "pliant/fem/blas_threads.h"
+#include "pliant/fem/mesh_refine.h"
 #include "pliant/fem/mesh_topology.h"
 #include "pliant/fem/thread_pool.h"
 #include "pliant/render/camera.h"
@@ -324,6 +325,31 @@ Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
   return out;
 }
 
+void UseQuadraticElements(Recording& recording, CalibrationOptions& options) {
+  recording.mesh = fem::QuadraticTetMesh(recording.mesh);
+  options.sets.emplace_back("object/loader.elementOrder", "2");
+}
+
+CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& options,
+                                     CalibrationResult* linear, double step) {
+  PLIANT_CHECK_INPUT(step > 0 && step < 1, core::SourceLocation{}, "CalibrateQuadratic: step = ",
+                     step, " must be in (0, 1) (unit-cube units)");
+  const CalibrationResult first = Calibrate(recording, options);
+  if (options.log)
+    options.log(core::StrCat("linear fit: e = ", first.error, " m^2 after ", first.evaluations,
+                             " evaluations, ", first.seconds,
+                             " s; refining with quadratic tetrahedra from there"));
+  UseQuadraticElements(recording, options);
+  CalibrationOptions second = options;
+  second.optimizer.centres = {first.optimizer.u};
+  second.optimizer.starts = 1;
+  second.optimizer.initial_step = step;
+  CalibrationResult r = Calibrate(recording, second);
+  r.warnings.insert(r.warnings.begin(), first.warnings.begin(), first.warnings.end());
+  if (linear != nullptr) *linear = first;
+  return r;
+}
+
 CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& options) {
   const auto t_start = std::chrono::steady_clock::now();
   // OpenBLAS and OpenMP (under CHOLMOD and PCL's searches) serial throughout: with frames in
@@ -342,8 +368,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       options.fit.empty() ? DefaultFitParameters() : options.fit;
   const int dim = static_cast<int>(fit.size());
 
-  // The model's surface, and where it sits.
-  const std::vector<fem::Triangle> boundary = fem::ExtractBoundary(rec.mesh).triangles;
+  // The model's surface (with the mid-edge nodes of quadratic elements), and where it sits.
+  const std::vector<fem::Triangle> boundary = fem::SurfaceTriangles(rec.mesh);
   Eigen::AlignedBox3d box;
   for (const auto& p : rec.mesh.points) box.extend(p);
 
@@ -1013,7 +1039,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     }
   }
   if (pictures) {
-    const std::vector<fem::Triangle> boundary = fem::ExtractBoundary(rec.mesh).triangles;
+    const std::vector<fem::Triangle> boundary = fem::SurfaceTriangles(rec.mesh);
     render::Renderer renderer;
     for (const auto& f : r.frames)
       WriteResidualPicture(rec, r, f, boundary, renderer, dir / ("frame-" + f.name + ".png"));

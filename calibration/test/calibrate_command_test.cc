@@ -11,6 +11,7 @@
 #include <string>
 
 #include "pliant/calibration/synth.h"
+#include "pliant/fem/mesh_io.h"
 
 namespace pliant::calibration {
 namespace {
@@ -110,6 +111,33 @@ TEST(CalibrateCommand, RunsTheBundledSynthTemplate) {
   EXPECT_NE(text.str().find("stiffness=\"10000\""), std::string::npos);
 }
 
+// Quadratic elements from the command: the linear pre-fit, then the refinement; the outputs
+// cover the mid-edge nodes and calibrated.xml keeps the element order.
+TEST(CalibrateCommand, QuadraticElementsRefineTheLinearFit) {
+  const auto out = kTmp / "out-quadratic";
+  std::filesystem::remove_all(out);
+  const CommandRun r = Pliant("calibrate " + SmallRecording().string() + " --out " + out.string() +
+                              " --starts 1 --max-evals 10 --element-order 2 --no-pictures "
+                              "--set object/spread.radius=0");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("linear pre-fit in"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("quadratic tetrahedra:"), std::string::npos) << r.output;
+  std::ifstream xml(out / "calibrated.xml");
+  std::stringstream text;
+  text << xml.rdbuf();
+  EXPECT_NE(text.str().find("elementOrder=\"2\""), std::string::npos) << text.str();
+  // Residuals of mid-edge nodes (numbered after the handed-over mesh's vertices) are written.
+  const int vertices =
+      static_cast<int>(fem::LoadGmshMesh(SmallRecording() / "object.msh").points.size());
+  std::ifstream csv(out / "residuals-press-1.csv");
+  std::string line;
+  int mid_edge = 0;
+  std::getline(csv, line);
+  while (std::getline(csv, line))
+    if (std::stoi(line.substr(0, line.find(','))) >= vertices) ++mid_edge;
+  EXPECT_GT(mid_edge, 0);
+}
+
 TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
   const std::string rec = SmallRecording().string();
   auto expect = [](const CommandRun& r, const std::string& text) {
@@ -130,6 +158,8 @@ TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
   expect(Pliant("calibrate " + rec + " --merge-radius 1.5"),
          "--merge-radius: error: merge-radius = 1.5 must be in [0, 1)");
   expect(Pliant("calibrate " + rec + " --xtol 0"), "--xtol: error: xtol = 0 must be in (0, 1)");
+  expect(Pliant("calibrate " + rec + " --element-order 3"),
+         "--element-order: error: element-order = 3 must be 1 (linear tetrahedra) or 2");
   expect(Pliant("calibrate " + rec + " --scene /nonexistent.xml"),
          "--scene: error: cannot read the scene template");
   expect(Pliant("calibrate " + (kTmp / "missing").string()),

@@ -27,8 +27,10 @@ struct Truth {
   Eigen::Isometry3d misregistration = Eigen::Isometry3d::Identity();
 };
 
-// A 6 x 5 x 5 cm box on the table, two loaded frames, seen from 0.5 m.
-Recording MakeRecording(const std::filesystem::path& dir, const Truth& truth) {
+// A 6 x 5 x 5 cm box on the table, two loaded frames, seen from 0.5 m; simulated with
+// quadratic tetrahedra if `quadratic` (the recording hands over the linear mesh still).
+Recording MakeRecording(const std::filesystem::path& dir, const Truth& truth,
+                        bool quadratic = false) {
   std::filesystem::create_directories(dir);
   Recording r;
   r.dir = dir;
@@ -66,16 +68,19 @@ Recording MakeRecording(const std::filesystem::path& dir, const Truth& truth) {
     l.force = {0, 0, -0.6 * k};
     r.frames[k].loads = {l};
   }
-  PressSimulation sim(r, {1, 2}, DefaultPressTemplate(), "press.xml", dir.string(),
-                      DefaultFitParameters());
+  Recording model = r;
+  CalibrationOptions model_options;
+  if (quadratic) UseQuadraticElements(model, model_options);
+  PressSimulation sim(model, {1, 2}, DefaultPressTemplate(), "press.xml", dir.string(),
+                      DefaultFitParameters(), model_options.sets);
   Eigen::VectorXd v(2);
   v << truth.e, truth.nu;
   sim.SetParameters(v);
   const auto sims = sim.Simulate();
-  const auto boundary = fem::ExtractBoundary(r.mesh).triangles;
+  const auto boundary = fem::SurfaceTriangles(model.mesh);
   VisibilityRenderer view(cam, cam.X_WC, boundary);
   for (int k = 0; k < 3; ++k) {
-    const auto& x = k == 0 ? r.mesh.points : sims[k - 1].positions;
+    const auto& x = k == 0 ? model.mesh.points : sims[k - 1].positions;
     Cloud c = SampleSurface(x, boundary, view.Visible(x), 20000, 11 + k);
     for (auto& p : c) p = truth.misregistration * p;
     r.frames[k].cloud = std::move(c);
@@ -144,6 +149,42 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_EQ(scene->FindField("object/fem.youngModulus")->ValueString(),
             core::FormatDouble(r.parameters[0].value));
   EXPECT_EQ(scene->FindField("object/loader.filename")->ValueString(), rec.mesh_file.string());
+}
+
+// The same with quadratic tetrahedra on both sides: the recording simulated with them, the fit
+// promoting the handed-over linear mesh (UseQuadraticElements) with the same node numbers.
+TEST(Calibrate, RecoversTheParametersOfAQuadraticTemplateExactly) {
+  Truth truth;
+  truth.nu = 0.42;
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "quadratic";
+  Recording rec = MakeRecording(dir, truth, /*quadratic=*/true);
+  const std::size_t linear_nodes = rec.mesh.points.size();
+  CalibrationOptions o;
+  o.optimizer.starts = 1;
+  o.optimizer.xtol_abs = 1e-6;
+  o.optimizer.ftol_rel = 1e-12;
+  o.optimizer.max_evaluations = 150;
+  UseQuadraticElements(rec, o);
+  EXPECT_GT(rec.mesh.points.size(), linear_nodes);
+  const CalibrationResult r = Calibrate(rec, o);
+  EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 2e-3);
+  EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.006);
+  for (const auto& f : r.frames) {
+    EXPECT_EQ(f.solver_status, "converged");
+    EXPECT_EQ(f.positions.size(), rec.mesh.points.size());  // the mid-edge nodes too
+  }
+  // The linear fit of the same data: the stiffer elements are compensated by a lower nu.
+  Recording linear = MakeRecording(dir, truth, true);
+  CalibrationOptions lo = o;
+  lo.sets.clear();
+  const CalibrationResult rl = Calibrate(linear, lo);
+  EXPECT_GT(std::abs(rl.parameters[1].value - truth.nu), 3 * std::abs(r.parameters[1].value - truth.nu))
+      << "linear " << rl.parameters[1].value << ", quadratic " << r.parameters[1].value;
+  const auto out = dir / "out";
+  WriteCalibrationOutputs(rec, o, r, out, true);
+  auto scene = core::Scene::LoadFile((out / "calibrated.xml").string());
+  scene->Init();
+  EXPECT_EQ(scene->FindField("object/loader.elementOrder")->ValueString(), "2");
 }
 
 // A Newton capped at one iteration finds no equilibrium from the rest shape: those

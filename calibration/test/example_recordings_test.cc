@@ -19,7 +19,7 @@ struct Fit {
   double e_truth = 0, nu_truth = 0;
 };
 
-Fit CalibrateExample(const std::string& name) {
+Fit CalibrateExample(const std::string& name, bool quadratic = false) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) return {};
   const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
   std::ifstream in(dir + name + ".truth.json");
@@ -27,7 +27,9 @@ Fit CalibrateExample(const std::string& name) {
   Fit f;
   f.e_truth = truth["material"]["E"];
   f.nu_truth = truth["material"]["nu"];
-  f.result = Calibrate(LoadRecording(dir + name), {});
+  Recording rec = LoadRecording(dir + name);
+  CalibrationOptions o;
+  f.result = quadratic ? CalibrateQuadratic(rec, o) : Calibrate(rec, o);
   return f;
 }
 
@@ -39,11 +41,23 @@ TEST(ExampleRecordings, ControlCylinderModulusWithinFivePercent) {
   const Fit f = CalibrateExample("control-cylinder");
   const auto& p = f.result.parameters;
   EXPECT_NEAR(p[0].value / f.e_truth, 1.0, 0.05);
-  // Known gap (docs/calibration.md): nu comes out near 0.27 against 0.42; the coarse linear
-  // tetrahedra lock volumetrically, and the error is nearly flat along E-nu.
+  // With linear tetrahedra nu comes out near 0.28 against 0.42: the coarse mesh locks, and the
+  // error is nearly flat along E-nu (the quadratic fit below meets the target).
   EXPECT_GT(p[1].value, 0.15);
   // The residual is near the depth noise: the model explains the data.
   EXPECT_LT(f.result.rms_residual, 2.0 * f.result.noise_sigma);
+  for (const auto& fr : f.result.frames) EXPECT_EQ(fr.solver_status, "converged");
+}
+
+// Quadratic tetrahedra on the recording's own coarse mesh (CalibrateQuadratic: the linear fit,
+// then one quadratic start from it): both targets. Measured E -1.9 %, nu -0.039, 150 s.
+TEST(ExampleRecordings, ControlCylinderWithQuadraticElementsMeetsBothTargets) {
+  SKIP_UNLESS_SLOW();
+  const Fit f = CalibrateExample("control-cylinder", /*quadratic=*/true);
+  const auto& p = f.result.parameters;
+  EXPECT_NEAR(p[0].value / f.e_truth, 1.0, 0.05);
+  EXPECT_NEAR(p[1].value, f.nu_truth, 0.05);
+  EXPECT_LT(f.result.rms_residual, 1.2 * f.result.noise_sigma);
   for (const auto& fr : f.result.frames) EXPECT_EQ(fr.solver_status, "converged");
 }
 

@@ -149,6 +149,25 @@ struct CalibrationResult {
   std::vector<std::string> warnings;
 };
 
+/// Fits with quadratic (10-node) tetrahedra on the recording's mesh: replaces recording.mesh by
+/// fem::QuadraticTetMesh of it and adds object/loader.elementOrder = 2 to options.sets, so that
+/// every scene's loader promotes the mesh it loads with the same node numbers. The recording's
+/// vertices keep their indices (loads, markers); the residuals and pictures then cover the
+/// mid-edge nodes too. Linear tetrahedra on a coarse mesh lock in bending and near
+/// incompressibility, which a fit absorbs into a wrong Poisson ratio (docs/calibration.md).
+void UseQuadraticElements(Recording& recording, CalibrationOptions& options);
+
+/// The fit with quadratic elements, started from the fit with linear ones (a two-level
+/// search: a linear evaluation costs ~1/15 of a quadratic one on the same mesh, and the far
+/// starts, where Newton needs many iterations or finds no equilibrium, are the dearest). First
+/// Calibrate(recording, options) with every start; then UseQuadraticElements and one
+/// Nelder-Mead start centred on that optimum with an initial simplex edge of `step` (unit
+/// cube). `recording` and `options` are left promoted, as the outputs need them; `linear`
+/// (may be null) receives the first fit. The result is the second fit's (its seconds and
+/// evaluations too), with the first fit's warnings before its own.
+CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& options,
+                                     CalibrationResult* linear = nullptr, double step = 0.1);
+
 /// Runs the whole calibration. Throws core::InputError for bad input (a recording without a
 /// loaded frame with a cloud, a bad template or --fit field); never for physics (a solve that
 /// fails makes that evaluation's error +huge).
