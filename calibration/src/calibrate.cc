@@ -541,6 +541,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     for (std::size_t k = 0; k < nf; ++k) {  // in frame order: the sum does not depend on threads
       ok = ok && last_sims[k].ok;
       result.newton_iterations += last_sims[k].newton_iterations;
+      result.factorizations += last_sims[k].factorizations;
       result.simulation_seconds += last_sims[k].seconds;
       total += last_res[k].error;
     }
@@ -935,6 +936,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                                  {"visibility", r.visibility_seconds},
                                  {"error", r.error_seconds}};
   j["newton_iterations"] = r.newton_iterations;
+  j["factorizations"] = r.factorizations;
   j["alignment"] = {{"frame", r.alignment_frame},
                     {"icp_rms_m", r.icp.rms},
                     {"icp_inlier_fraction", r.icp.inlier_fraction},

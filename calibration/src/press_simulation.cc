@@ -304,8 +304,11 @@ FrameSimulation PressSimulation::SimulateFrame(int k) {
     solver->SetValid();
     dof->position.set(scene.Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
   }
+  const int factorizations = solver->factorizations.value();
   scene.Step();
   FrameSimulation s;
+  const int after = solver->factorizations.value();  // restarts when the solver is rebuilt
+  s.factorizations = after >= factorizations ? after - factorizations : after;
   s.positions = dof->position.value();
   s.status = solver->status.value();
   s.ok = solver->valid() && s.status == "converged";

@@ -143,6 +143,10 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   EXPECT_EQ(j["parameters"][0]["field"], "object/fem.youngModulus");
   EXPECT_NEAR(j["parameters"][0]["value"].get<double>(), r.parameters[0].value, 1e-9);
   EXPECT_EQ(j["frames"].size(), 2u);
+  // Every frame factorises at its first solve; the warm solves reuse the factor mostly.
+  EXPECT_GE(r.factorizations, 2);
+  EXPECT_LT(r.factorizations, r.newton_iterations);
+  EXPECT_EQ(j["factorizations"].get<long>(), r.factorizations);
   // calibrated.xml is a scene with the fitted values and this recording's mesh.
   auto scene = core::Scene::LoadFile((out / "calibrated.xml").string());
   scene->Init();

@@ -132,6 +132,7 @@ struct CalibrationResult {
   double simulation_seconds = 0, visibility_seconds = 0, error_seconds = 0;
   int threads = 1;  ///< threads over the frames
   long newton_iterations = 0;  ///< over all evaluations and frames
+  long factorizations = 0;     ///< CHOLMOD numeric factorisations, over all evaluations and frames
   double noise_sigma = 0;    ///< m, from the rest frame
   IcpResult icp;
   Eigen::Isometry3d cloud_to_model = Eigen::Isometry3d::Identity();  ///< T (final)

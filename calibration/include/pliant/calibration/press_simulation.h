@@ -75,6 +75,7 @@ struct FrameSimulation {
   std::string status;                      ///< CalibrationSolver status
   bool ok = false;
   int newton_iterations = 0;
+  int factorizations = 0;  ///< CHOLMOD numeric factorisations in this solve
   double seconds = 0;  ///< wall time of the solve
 };
 
