@@ -28,6 +28,7 @@ struct SynthArgs {
   double misregistration_mm = NAN, misregistration_deg = NAN;
   long long seed = -1;
   int frames = -1;
+  int element_order = -1;
   bool gravity = false;
   bool quiet = false;
 };
@@ -50,6 +51,7 @@ int RunSynth(const SynthArgs& a) {
   set(a.misregistration_mm, &o.misregistration_mm);
   set(a.misregistration_deg, &o.misregistration_deg);
   if (a.gravity) o.gravity = true;
+  if (a.element_order != -1) o.element_order = a.element_order;
   if (!a.mesh.empty()) {
     PLIANT_CHECK_INPUT(std::filesystem::is_regular_file(a.mesh), SourceLocation{"--mesh"},
                        "mesh file '", a.mesh, "' does not exist");
@@ -147,6 +149,9 @@ Subcommand AddSynthCommand(CLI::App& app) {
   cmd->add_option("--element-size", args->element_size, "Cylinder mesh edge length (m)");
   cmd->add_option("--mesh", args->mesh, "Tetrahedral mesh file instead of the cylinder");
   cmd->add_option("--method", args->method, "FEM method: small, large, polar, svd");
+  cmd->add_option("--element-order", args->element_order,
+                  "2: simulate the truth with quadratic tetrahedra on the mesh (handed over "
+                  "linear); 1: linear");
   cmd->add_option("--quantisation", args->quantisation, "Depth quantisation step (m)");
   cmd->add_option("--outliers", args->outliers, "Fraction of flying-pixel outliers");
   cmd->add_option("--density", args->density, "Density (kg/m^3)");

@@ -13,6 +13,7 @@
 #include "pliant/fem/cylinder_mesh.h"
 #include "pliant/fem/mass.h"
 #include "pliant/fem/mesh_io.h"
+#include "pliant/fem/mesh_refine.h"
 #include "pliant/fem/mesh_topology.h"
 #include "pliant/fem/soft_body.h"
 #include "pliant/fem/static_newton.h"
@@ -57,6 +58,10 @@ void ValidateSynthOptions(const SynthOptions& o, const SourceLocation& where) {
         o.outlier_fraction, "in [0, 0.5]");
   check(o.table_margin >= 0, "table_margin", o.table_margin, ">= 0 (m)");
   check(o.stride >= 1 && o.stride <= 64, "stride", o.stride, "in [1, 64]");
+  check(o.element_order == 1 || o.element_order == 2, "element_order", o.element_order,
+        "1 (linear) or 2 (quadratic)");
+  check(o.element_order == 1 || o.method != fem::FemMethod::kLarge, "element_order",
+        o.element_order, "1 with method large (quadratic elements take small, polar, svd)");
   check(o.misregistration_mm >= 0 && o.misregistration_mm <= 50, "misregistration_mm",
         o.misregistration_mm, "in [0, 50] (mm)");
   check(o.misregistration_deg >= 0 && o.misregistration_deg <= 30, "misregistration_deg",
@@ -123,7 +128,9 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   fem_params.young_modulus = o.young_modulus;
   fem_params.poisson_ratio = o.poisson_ratio;
   fem_params.method = o.method;
-  fem::SoftBody body(mesh, fem_params, fem::LumpedMassFromDensity(mesh, o.density));
+  // The simulated mesh: the recording's, or its quadratic promotion (same vertex numbers).
+  const fem::TetMesh sim_mesh = o.element_order == 2 ? fem::QuadraticTetMesh(mesh) : mesh;
+  fem::SoftBody body(sim_mesh, fem_params, fem::LumpedMassFromDensity(sim_mesh, o.density));
   const Vec3 g(0, 0, -9.81);
   body.SetGravity(g, o.gravity);
   fem::PenaltyPlane plane;
@@ -161,10 +168,10 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   intr.width = 640;
   intr.height = 480;
   const render::Camera camera = render::Camera::LookAt(intr, eye, centre);
-  const fem::BoundarySurface boundary = fem::ExtractBoundary(mesh);
-  render::Triangles tris(boundary.triangles.size(), 3);
-  for (std::size_t i = 0; i < boundary.triangles.size(); ++i)
-    tris.row(i) << boundary.triangles[i][0], boundary.triangles[i][1], boundary.triangles[i][2];
+  const std::vector<fem::Triangle> surface = fem::SurfaceTriangles(sim_mesh);
+  render::Triangles tris(surface.size(), 3);
+  for (std::size_t i = 0; i < surface.size(); ++i)
+    tris.row(i) << surface[i][0], surface[i][1], surface[i][2];
   render::Renderer renderer;
   render::Scene scene;
   render::SupportPlane table;
@@ -200,12 +207,13 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   cam.X_WC = camera.X_WC();
   rec.camera = cam;
 
-  // Markers: random boundary vertices.
-  std::vector<int> surface = fem::BoundaryVertices(boundary.triangles);
+  // Markers: random boundary vertices of the recording's mesh.
+  const std::vector<int> vertices = fem::BoundaryVertices(fem::ExtractBoundary(mesh).triangles);
   std::vector<int> marker_nodes;
-  for (int m = 0; m < o.markers && !surface.empty(); ++m) {
-    const std::size_t pick = static_cast<std::size_t>(uniform(rng) * surface.size()) % surface.size();
-    marker_nodes.push_back(surface[pick]);
+  for (int m = 0; m < o.markers && !vertices.empty(); ++m) {
+    const std::size_t pick =
+        static_cast<std::size_t>(uniform(rng) * vertices.size()) % vertices.size();
+    marker_nodes.push_back(vertices[pick]);
   }
 
   int loaded = 0;
@@ -237,7 +245,7 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
         state.x.segment<3>(3 * result.load_node) - mesh.points[result.load_node];
     for (int i = 0; i < body.num_nodes(); ++i)
       truth.max_displacement =
-          std::max(truth.max_displacement, (state.x.segment<3>(3 * i) - mesh.points[i]).norm());
+          std::max(truth.max_displacement, (state.x.segment<3>(3 * i) - sim_mesh.points[i]).norm());
     result.positions.push_back(state.x);
 
     // Depth image of this equilibrium, then the camera's noise.
@@ -319,6 +327,7 @@ fs::path WriteSyntheticRecording(const SynthResult& r, const fs::path& dir_in) {
   t["material"] = {{"E", o.young_modulus},
                    {"nu", o.poisson_ratio},
                    {"method", std::string(fem::FemMethodName(o.method))},
+                   {"element_order", o.element_order},
                    {"density", o.density},
                    {"gravity_on", o.gravity}};
   t["support"] = {{"type", "frictionless penalty plane z = min z"},
@@ -443,6 +452,8 @@ void ReadSynthConfig(const fs::path& path, SynthOptions* o) {
       o->stride = static_cast<int>(integer());
     } else if (key == "markers") {
       o->markers = static_cast<int>(integer());
+    } else if (key == "element_order") {
+      o->element_order = static_cast<int>(integer());
     } else {
       static const std::pair<const char*, double SynthOptions::*> kNumbers[] = {
           {"radius", &SynthOptions::radius},

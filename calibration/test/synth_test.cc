@@ -62,6 +62,35 @@ double DistanceToSurface(const Vec3& p, const Eigen::VectorXd& x,
   return best;
 }
 
+// The mean vertical displacement of the top face's vertices in frame 0 (m, negative down),
+// and how many there are.
+double MeanTopDisplacement(const SynthResult& r, double height, int* count) {
+  const fem::TetMesh& mesh = r.recording.mesh;
+  double sum = 0;
+  *count = 0;
+  for (std::size_t i = 0; i < mesh.points.size(); ++i)
+    if (std::abs(mesh.points[i].z() - height) < 1e-9) {
+      sum += r.positions[0](3 * i + 2) - mesh.points[i].z();
+      ++*count;
+    }
+  return *count > 0 ? sum / *count : 0.0;
+}
+
+// A column under its own weight only (`small` method, a stiff table).
+SynthOptions Column(double element_size, double nu) {
+  SynthOptions o;
+  o.element_size = element_size;
+  o.young_modulus = 50000;
+  o.poisson_ratio = nu;
+  o.method = fem::FemMethod::kSmall;
+  o.gravity = true;
+  o.density = 1000;
+  o.penalty_stiffness = 1e7;  // penetration ~ 3 N / (1e7 N/m x ~150 nodes): nanometres
+  o.forces = {0.0};
+  o.outlier_fraction = 0;
+  return o;
+}
+
 SynthOptions Small() {
   SynthOptions o;
   o.element_size = 0.01;
@@ -73,34 +102,52 @@ SynthOptions Small() {
 TEST(Synth, ColumnUnderItsOwnWeightMatchesTheAnalyticSag) {
   // A free-standing column on a frictionless table, its weight only: sigma_zz = rho g (h - z),
   // the other stresses vanish, so the top sinks by rho g h^2 / (2 E) exactly (linear elasticity).
-  SynthOptions o;
-  o.element_size = 0.006;
-  o.young_modulus = 50000;
-  o.poisson_ratio = 0.35;
-  o.method = fem::FemMethod::kSmall;
-  o.gravity = true;
-  o.density = 1000;
-  o.penalty_stiffness = 1e7;  // penetration ~ 3 N / (1e7 N/m x ~150 nodes): nanometres
-  o.forces = {0.0};
-  o.outlier_fraction = 0;
+  const SynthOptions o = Column(0.006, 0.35);
   const SynthResult r = MakeSyntheticRecording(o);
   const double expected = o.density * 9.81 * o.height * o.height / (2 * o.young_modulus);
-  double sum = 0;
   int n = 0;
-  const fem::TetMesh& mesh = r.recording.mesh;
-  for (std::size_t i = 0; i < mesh.points.size(); ++i)
-    if (std::abs(mesh.points[i].z() - o.height) < 1e-9) {
-      sum += r.positions[0](3 * i + 2) - mesh.points[i].z();
-      ++n;
-    }
+  const double sag = -MeanTopDisplacement(r, o.height, &n);
   ASSERT_GT(n, 10);
-  EXPECT_NEAR(-sum / n, expected, 0.02 * expected);
+  EXPECT_NEAR(sag, expected, 0.02 * expected);
+  const fem::TetMesh& mesh = r.recording.mesh;
   EXPECT_EQ(r.frames[0].newton_status, "converged");
   // The table carries the weight; the 3-2-1 supports carry nothing.
   double volume = 0;
   for (double v : fem::TetVolumes(mesh)) volume += v;
   EXPECT_NEAR(r.frames[0].contact_force.z(), o.density * volume * 9.81, 1e-6);
   EXPECT_LT(r.frames[0].support_reaction.norm(), 1e-6);
+}
+
+// element_order 2: the truth on quadratic tetrahedra, the recording's mesh still linear. The
+// column under its weight sags as the analytic solution says (HRZ masses, 10-node elements);
+// under the press load the quadratic truth sags more than the linear elements on the same mesh
+// would (they lock): data a linear fit cannot reproduce.
+TEST(Synth, QuadraticTruthOnTheLinearMeshHandedOver) {
+  SynthOptions o = Column(0.012, 0.42);
+  o.element_order = 2;
+  const SynthResult r = MakeSyntheticRecording(o);
+  const fem::TetMesh& mesh = r.recording.mesh;
+  EXPECT_TRUE(mesh.edge_nodes.empty()) << "the recording hands over the linear mesh";
+  ASSERT_GT(r.positions[0].size(), 3 * static_cast<Eigen::Index>(mesh.points.size()));
+  const double expected = o.density * 9.81 * o.height * o.height / (2 * o.young_modulus);
+  int n = 0;
+  const double sag = -MeanTopDisplacement(r, o.height, &n);
+  ASSERT_GT(n, 5);
+  EXPECT_NEAR(sag, expected, 0.02 * expected);
+  // The press: the load point sinks further on quadratic elements than on linear ones.
+  o.gravity = false;
+  o.forces = {0.0, 0.2};
+  o.method = fem::FemMethod::kPolar;
+  const SynthResult quadratic = MakeSyntheticRecording(o);
+  o.element_order = 1;
+  const SynthResult linear = MakeSyntheticRecording(o);
+  const int node = quadratic.load_node;
+  ASSERT_EQ(node, linear.load_node);
+  const double dq = mesh.points[node].z() - quadratic.positions[1](3 * node + 2);
+  const double dl = mesh.points[node].z() - linear.positions[1](3 * node + 2);
+  EXPECT_GT(dq, 1.2 * dl) << "quadratic " << dq << " m, linear " << dl << " m";
+  o.element_order = 3;
+  EXPECT_THROW(MakeSyntheticRecording(o), core::InputError);
 }
 
 TEST(Synth, EquilibriumAndLinearScaling) {

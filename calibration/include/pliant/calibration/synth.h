@@ -48,6 +48,10 @@ struct SynthOptions {
   double young_modulus = 7489; ///< E (Pa)
   double poisson_ratio = 0.3;  ///< nu
   fem::FemMethod method = fem::FemMethod::kPolar;
+  /// 2: the truth is simulated with quadratic (10-node) tetrahedra on the mesh, which the
+  /// recording still hands over as linear (as a user's coarse mesh of a finer truth): data
+  /// that a linear fit on the same mesh cannot reproduce exactly. 1: linear.
+  int element_order = 1;
   bool gravity = false;          ///< the object's weight acts (density * g)
   double density = 1000;         ///< kg/m^3 (mass, and weight when gravity is on)
   double penalty_stiffness = 1e4;  ///< N/m per node, the table
@@ -86,7 +90,9 @@ struct SynthFrameTruth {
 
 struct SynthResult {
   Recording recording;                    ///< ready for WriteRecording
-  std::vector<Eigen::VectorXd> positions;  ///< per frame, 3N equilibrium positions (world)
+  /// per frame, 3N equilibrium positions (world); with element_order 2, N counts the mid-edge
+  /// nodes too (numbered after the recording's vertices, fem::QuadraticTetMesh)
+  std::vector<Eigen::VectorXd> positions;
   Eigen::Isometry3d X_cloud_world = Eigen::Isometry3d::Identity();  ///< the misregistration
   std::vector<SynthFrameTruth> frames;
   int load_node = 0;                       ///< index
