@@ -162,6 +162,7 @@ TEST(Calibrate, RecoversTheParametersOfAQuadraticTemplateExactly) {
   truth.nu = 0.42;
   const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "quadratic";
   Recording rec = MakeRecording(dir, truth, /*quadratic=*/true);
+  const Recording linear = rec;  // as handed over, for the linear fit below
   const std::size_t linear_nodes = rec.mesh.points.size();
   CalibrationOptions o;
   o.optimizer.starts = 1;
@@ -178,7 +179,6 @@ TEST(Calibrate, RecoversTheParametersOfAQuadraticTemplateExactly) {
     EXPECT_EQ(f.positions.size(), rec.mesh.points.size());  // the mid-edge nodes too
   }
   // The linear fit of the same data: the stiffer elements are compensated by a lower nu.
-  Recording linear = MakeRecording(dir, truth, true);
   CalibrationOptions lo = o;
   lo.sets.clear();
   const CalibrationResult rl = Calibrate(linear, lo);

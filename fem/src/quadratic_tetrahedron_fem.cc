@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 #include "pliant/core/error.h"
 
@@ -188,8 +189,7 @@ void QuadraticTetFem::SetMaterial(const TetFemParameters& p) {
   for (std::size_t e = 0; e < nodes_.size(); ++e) {
     const double young =
         p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
-    lambda_[e] = young * nu / ((1 + nu) * (1 - 2 * nu));
-    mu_[e] = young / (2 * (1 + nu));
+    std::tie(lambda_[e], mu_[e]) = LameCoefficients(young, nu);
   }
 }
 
@@ -203,7 +203,6 @@ QuadraticTetData QuadraticTetFem::MakeData() const {
   QuadraticTetData d;
   d.rotation.assign(points_.size(), Mat3::Identity());
   d.stretch.assign(points_.size(), Mat3::Identity());
-  d.inverted.assign(nodes_.size(), 0);
   return d;
 }
 
@@ -263,7 +262,6 @@ void QuadraticTetFem::ForceLoop(const Eigen::VectorXd& x, QuadraticTetData& data
     }
     for (int c = 0; c < kQuadTetNodes; ++c) f.segment<3>(3 * n[c]) += fe.col(c);
     if constexpr (kStiffness) Scatter(k, slots[e], scale, *matrix);
-    data.inverted[e] = any_inverted ? 1 : 0;
     inverted += any_inverted ? 1 : 0;
   }
   data.energy = energy;

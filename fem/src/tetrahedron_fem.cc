@@ -5,6 +5,7 @@
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <limits>
 
 #include "pliant/core/error.h"
@@ -412,8 +413,7 @@ void TetrahedronFem::ApplyMaterial(const TetFemParameters& p) {
     TetElement& el = elements_[e];
     const double young =
         p.element_young_modulus.empty() ? p.young_modulus : p.element_young_modulus[e];
-    el.lambda = young * nu / ((1 + nu) * (1 - 2 * nu));
-    el.mu = young / (2 * (1 + nu));
+    std::tie(el.lambda, el.mu) = LameCoefficients(young, nu);
     if (method_ != FemMethod::kLarge) continue;
     LargeElement& le = large_[e];
     le.lambda_v = el.lambda * el.volume;

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "calculix.h"
+#include "fem_test_util.h"
 #include "mesh_test_util.h"
 #include "pliant/fem/mass.h"
 #include "pliant/fem/mesh_refine.h"
@@ -51,12 +52,8 @@ calculix::Result RunCcx(const Case& c, double nu, bool nlgeom, const std::string
 
 // Displacements of every node of the quadratic mesh (corners, then mid-edge nodes).
 std::vector<Vec3> RunPliant(const Case& c, double nu, FemMethod method, int steps) {
-  TetFemParameters m;
-  m.young_modulus = kE;
-  m.poisson_ratio = nu;
-  m.method = method;
   const TetMesh& mesh = c.quadratic;
-  SoftBody body(mesh, m, LumpedMassFromDensity(mesh, 1000));
+  SoftBody body(mesh, testing::Material(method, kE, nu), LumpedMassFromDensity(mesh, 1000));
   std::vector<int> clamp;
   for (size_t i = 0; i < mesh.points.size(); ++i)
     if (mesh.points[i].x() < 1e-12) clamp.push_back(static_cast<int>(i));
@@ -85,13 +82,7 @@ struct Compared {
 };
 
 Compared Compare(const Case& c, const calculix::Result& ccx, const std::vector<Vec3>& u) {
-  std::map<std::pair<int, int>, int> mid;
-  for (size_t e = 0; e < c.quadratic.tetrahedra.size(); ++e)
-    for (int k = 0; k < 6; ++k) {
-      const int a = c.quadratic.tetrahedra[e][kTetEdges[k][0]];
-      const int b = c.quadratic.tetrahedra[e][kTetEdges[k][1]];
-      mid[{std::min(a, b), std::max(a, b)}] = c.quadratic.edge_nodes[e][k];
-    }
+  const auto mid = testing::MidEdgeNodeMap(c.quadratic);
   Compared out;
   for (size_t i = 0; i < c.base.points.size(); ++i) {
     out.corner = std::max(out.corner, (u[i] - ccx.displacements[i]).norm());

@@ -16,13 +16,7 @@
 namespace pliant::fem {
 namespace {
 
-TetFemParameters Material(FemMethod method, double young, double nu) {
-  TetFemParameters p;
-  p.young_modulus = young;
-  p.poisson_ratio = nu;
-  p.method = method;
-  return p;
-}
+using testing::Material;
 
 // Block [0,1]x[0,1]x[0,2] on rollers at z = 0 (z fixed; x, y of the origin and y of (1,0,0)
 // fixed against rigid motions), compressed by a dead traction p on z = 2. For linear

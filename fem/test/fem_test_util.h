@@ -9,8 +9,30 @@
 
 #include "pliant/fem/boundary_conditions.h"
 #include "pliant/fem/tet_mesh.h"
+#include "pliant/fem/tetrahedron_fem.h"
 
 namespace pliant::fem::testing {
+
+/// An isotropic material (E in Pa) for the given method.
+inline TetFemParameters Material(FemMethod method, double young = 1e5, double nu = 0.3) {
+  TetFemParameters p;
+  p.young_modulus = young;
+  p.poisson_ratio = nu;
+  p.method = method;
+  return p;
+}
+
+/// The mid-edge node of each edge (a, b), a < b, of a quadratic mesh.
+inline std::map<std::pair<int, int>, int> MidEdgeNodeMap(const TetMesh& quadratic) {
+  std::map<std::pair<int, int>, int> mid;
+  for (std::size_t e = 0; e < quadratic.edge_nodes.size(); ++e)
+    for (int k = 0; k < 6; ++k) {
+      const int a = quadratic.tetrahedra[e][kTetEdges[k][0]];
+      const int b = quadratic.tetrahedra[e][kTetEdges[k][1]];
+      mid[{std::min(a, b), std::max(a, b)}] = quadratic.edge_nodes[e][k];
+    }
+  return mid;
+}
 
 /// Consistent nodal loads of a uniform traction t (force per area) on the boundary faces whose
 /// three nodes satisfy `on_face`: each triangle of area A gives A t / 3 to each vertex, which is

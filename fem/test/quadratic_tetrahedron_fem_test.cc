@@ -9,6 +9,7 @@
 #include <random>
 #include <set>
 
+#include "fem_test_util.h"
 #include "mesh_test_util.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/mass.h"
@@ -22,14 +23,7 @@ namespace pliant::fem {
 namespace {
 
 using testing::MakeBoxTetMesh;
-
-TetFemParameters Material(FemMethod method, double young = 1e4, double nu = 0.35) {
-  TetFemParameters p;
-  p.young_modulus = young;
-  p.poisson_ratio = nu;
-  p.method = method;
-  return p;
-}
+using testing::Material;
 
 Eigen::VectorXd Flatten(const std::vector<Vec3>& points) {
   Eigen::VectorXd x(3 * points.size());
@@ -311,7 +305,7 @@ TEST(QuadraticTetFem, CoarseCantileverMatchesTimoshenko) {
     // (linear: A/3 per corner; 6-node: A/3 per mid-edge node, none on the corners).
     std::vector<PointForce> forces;
     const std::vector<Triangle> faces = ExtractBoundary(base).triangles;
-    const TetMesh q = QuadraticTetMesh(base);
+    const auto mid = testing::MidEdgeNodeMap(QuadraticTetMesh(base));
     for (const Triangle& t : faces) {
       bool on = true;
       for (int v : t) on = on && base.points[v].x() > l - 1e-12;
@@ -326,15 +320,7 @@ TEST(QuadraticTetFem, CoarseCantileverMatchesTimoshenko) {
           continue;
         }
         const int a = t[k], b = t[(k + 1) % 3];
-        for (size_t e = 0; e < q.tetrahedra.size(); ++e)
-          for (int m = 0; m < 6; ++m) {
-            const int i = q.tetrahedra[e][kTetEdges[m][0]], j = q.tetrahedra[e][kTetEdges[m][1]];
-            if ((i == a && j == b) || (i == b && j == a)) {
-              forces.push_back({q.edge_nodes[e][m], share});
-              e = q.tetrahedra.size() - 1;
-              break;
-            }
-          }
+        forces.push_back({mid.at({std::min(a, b), std::max(a, b)}), share});
       }
     }
     body.SetPointForces(forces);

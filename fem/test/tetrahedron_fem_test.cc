@@ -24,13 +24,7 @@ namespace {
 constexpr FemMethod kAll[] = {FemMethod::kSmall, FemMethod::kLarge, FemMethod::kPolar,
                               FemMethod::kSvd};
 
-TetFemParameters Material(FemMethod method, double young = 1e5, double nu = 0.3) {
-  TetFemParameters p;
-  p.young_modulus = young;
-  p.poisson_ratio = nu;
-  p.method = method;
-  return p;
-}
+using testing::Material;
 
 Eigen::VectorXd Map(const TetMesh& mesh, const Mat3& f, const Vec3& c) {
   Eigen::VectorXd x(3 * mesh.points.size());

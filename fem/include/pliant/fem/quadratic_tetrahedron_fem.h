@@ -47,8 +47,7 @@ struct QuadraticScatter {
 struct QuadraticTetData {
   std::vector<Mat3> rotation;           ///< #T x 4 rotations R
   std::vector<Mat3> stretch;            ///< #T x 4 S (polar/svd), for the exact tangent
-  std::vector<unsigned char> inverted;  ///< #T, 1 where det F <= 0 at some quadrature point
-  int num_inverted = 0;                 ///< such elements at the last force evaluation
+  int num_inverted = 0;  ///< elements with det F <= 0 at some point, at the last force evaluation
   double energy = 0;                    ///< elastic energy at the last force evaluation (J)
 };
 
@@ -64,8 +63,6 @@ class QuadraticTetFem {
   int num_nodes() const { return num_nodes_; }
   int num_elements() const { return static_cast<int>(nodes_.size()); }
   FemMethod method() const { return method_; }
-  /// The 10 nodes of each element (corners, then the mid-edge nodes), for the matrix pattern.
-  const std::vector<std::array<int, kQuadTetNodes>>& element_nodes() const { return nodes_; }
   double volume() const;  ///< rest volume (m^3), the sum of the quadrature weights
 
   QuadraticTetData MakeData() const;

@@ -31,6 +31,7 @@
 #include <array>
 #include <span>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "pliant/fem/block_sparse_matrix.h"
@@ -52,6 +53,11 @@ enum class TangentKind {
   kCorotational,  ///< R K_e R^T (SOFA's); exact for `small`
   kExact,         ///< consistent tangent for small, polar, svd; for large, same as corotational
 };
+
+/// Lame's lambda and mu (Pa) of Young's modulus E (Pa) and Poisson's ratio nu.
+inline std::pair<double, double> LameCoefficients(double young, double nu) {
+  return {young * nu / ((1 + nu) * (1 - 2 * nu)), young / (2 * (1 + nu))};
+}
 
 struct TetFemParameters {
   double young_modulus = 1000;  ///< E (Pa), used when element_young_modulus is empty
