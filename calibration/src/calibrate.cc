@@ -437,16 +437,16 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
 
   // 3. Scenes, trees, visibility.
   std::vector<PointTree> trees;
-  // Per frame, the second term's distances, cached between evaluations (residuals.h): a skin
-  // of a quarter of the median surface edge keeps a few triangles per cloud point.
+  // Per frame, the second term's distances by a sweep over the triangles (residuals.h), its
+  // radius between a quarter of the median surface edge and the whole edge.
   std::vector<CloudSurfaceDistance> cloud_distances;
-  const double skin = 0.25 * MedianEdgeLength(rec.mesh.points, boundary);
+  const double edge = MedianEdgeLength(rec.mesh.points, boundary);
   auto make_trees = [&] {
     trees.clear();
     cloud_distances.clear();
     for (int f : loaded) {
       trees.emplace_back(filtered[f]);
-      cloud_distances.emplace_back(boundary, skin, options.refine);
+      cloud_distances.emplace_back(boundary, 0.25 * edge, edge, options.refine);
     }
   };
   make_trees();

@@ -160,7 +160,6 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
 struct SurfaceDistance::Impl {
   std::vector<Eigen::Vector3d> corners;  // 3 per flagged triangle
   std::vector<int> owner;                // triangle (0..n-1 of the flagged) of each sample
-  std::vector<int> original;             // index in the constructor's triangles, per flagged
   double reach = 0;                      // r_max: every triangle point is this near a sample
   PointTree samples{std::vector<Eigen::Vector3d>{}};
   mutable std::vector<std::pair<std::size_t, double>> found;
@@ -196,7 +195,6 @@ SurfaceDistance::SurfaceDistance(const std::vector<Eigen::Vector3d>& x,
     const Eigen::Vector3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
     const int id = static_cast<int>(impl_->corners.size() / 3);
     impl_->corners.insert(impl_->corners.end(), {a, b, c});
-    impl_->original.push_back(static_cast<int>(f));
     // The k-subdivision's vertices: each sub-triangle has edges of at most L / k, and a point
     // of a triangle is within (longest edge) / sqrt(3) of one of its vertices.
     const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
@@ -244,72 +242,27 @@ double SurfaceDistance::SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3
   return best;
 }
 
-void SurfaceDistance::TrianglesWithin(const Eigen::Vector3d& q, double radius,
-                                      std::vector<int>* out) const {
-  out->clear();
-  if (empty() || !(radius >= 0)) return;
-  impl_->ForEachCandidate(q, radius + impl_->reach, -1, [&](int t, const Eigen::Vector3d& p) {
-    if ((p - q).squaredNorm() <= radius * radius) out->push_back(impl_->original[t]);
-  });
-}
-
 struct CloudSurfaceDistance::Impl {
   std::vector<fem::Triangle> triangles;
-  std::vector<int> vertices;  // the vertices of the triangles, once each
-  double skin = 0;
+  double min_radius = 0, max_radius = 0, radius = 0;
   int samples_per_edge = 4;
-  bool built = false, have_previous = false;
-  std::vector<Eigen::Vector3d> reference, previous;  // shapes of the last build, last call
-  std::size_t cloud_size = 0;
-  std::vector<int> start, list;  // CSR: the listed triangles of each cloud point
-  std::vector<double> radius;    // R of each cloud point (m)
-  std::vector<int> within;
+  std::optional<PointTree> cloud;  // built at the first call
+  std::vector<std::pair<std::size_t, double>> found;
+  std::vector<double> distances;   // for the percentile
   Stats stats;
-
-  double Motion(const std::vector<Eigen::Vector3d>& x,
-                const std::vector<Eigen::Vector3d>& from) const {
-    double m2 = 0;
-    for (int v : vertices) m2 = std::max(m2, (x[v] - from[v]).squaredNorm());
-    return std::sqrt(m2);
-  }
-
-  double Distance2(const Eigen::Vector3d& q, const std::vector<Eigen::Vector3d>& x, int f) const {
-    const fem::Triangle& t = triangles[f];
-    return (ClosestPointOnTriangle(q, x[t[0]], x[t[1]], x[t[2]]) - q).squaredNorm();
-  }
-
-  void Build(const std::vector<Eigen::Vector3d>& x, const SurfaceDistance& flagged,
-             const std::vector<Eigen::Vector3d>& cloud, std::vector<double>* d2) {
-    const SurfaceDistance all(x, triangles, std::vector<bool>(triangles.size(), true),
-                              samples_per_edge);
-    start.assign(1, 0);
-    list.clear();
-    radius.resize(cloud.size());
-    for (std::size_t j = 0; j < cloud.size(); ++j) {
-      (*d2)[j] = flagged.SquaredDistance(cloud[j]);
-      radius[j] = std::sqrt((*d2)[j]) + skin;
-      all.TrianglesWithin(cloud[j], radius[j], &within);
-      list.insert(list.end(), within.begin(), within.end());
-      start.push_back(static_cast<int>(list.size()));
-    }
-    reference = x;
-    cloud_size = cloud.size();
-    built = true;
-    ++stats.builds;
-  }
 };
 
-CloudSurfaceDistance::CloudSurfaceDistance(std::vector<fem::Triangle> triangles, double skin,
+CloudSurfaceDistance::CloudSurfaceDistance(std::vector<fem::Triangle> triangles,
+                                           double min_radius, double max_radius,
                                            int samples_per_edge)
     : impl_(std::make_unique<Impl>()) {
-  PLIANT_ASSERT(skin > 0, "CloudSurfaceDistance: the skin must be positive");
+  PLIANT_ASSERT(min_radius > 0 && max_radius >= min_radius,
+                "CloudSurfaceDistance: need 0 < min_radius <= max_radius");
   impl_->triangles = std::move(triangles);
-  impl_->skin = skin;
+  impl_->min_radius = min_radius;
+  impl_->max_radius = max_radius;
+  impl_->radius = max_radius;  // the first call knows nothing of the distances
   impl_->samples_per_edge = samples_per_edge;
-  for (const auto& t : impl_->triangles) impl_->vertices.insert(impl_->vertices.end(), t.begin(), t.end());
-  std::sort(impl_->vertices.begin(), impl_->vertices.end());
-  impl_->vertices.erase(std::unique(impl_->vertices.begin(), impl_->vertices.end()),
-                        impl_->vertices.end());
 }
 CloudSurfaceDistance::~CloudSurfaceDistance() = default;
 CloudSurfaceDistance::CloudSurfaceDistance(CloudSurfaceDistance&&) noexcept = default;
@@ -322,46 +275,51 @@ void CloudSurfaceDistance::SquaredDistances(const std::vector<Eigen::Vector3d>& 
                                             std::vector<double>* d2) {
   Impl& m = *impl_;
   PLIANT_ASSERT(use.size() == m.triangles.size(), "one flag per triangle");
-  PLIANT_ASSERT(!m.built || cloud.size() == m.cloud_size, "CloudSurfaceDistance: another cloud");
+  if (!m.cloud) m.cloud.emplace(cloud);
+  PLIANT_ASSERT(cloud.size() == m.cloud->points().size(), "CloudSurfaceDistance: another cloud");
   ++m.stats.calls;
-  d2->resize(cloud.size());
   const double inf = std::numeric_limits<double>::infinity();
-  const double moved = m.built ? m.Motion(x, m.reference) : inf;
-  const double step = m.have_previous ? m.Motion(x, m.previous) : inf;
-  m.previous = x;
-  m.have_previous = true;
-  std::optional<SurfaceDistance> flagged;  // built only when needed
-  auto full = [&]() -> const SurfaceDistance& {
-    if (!flagged) flagged.emplace(x, m.triangles, use, m.samples_per_edge);
-    return *flagged;
-  };
-  if (m.built && moved <= 0.5 * m.skin) {
-    std::vector<std::size_t> failed;
-    for (std::size_t j = 0; j < cloud.size(); ++j) {
-      double best = inf;
-      for (int k = m.start[j]; k < m.start[j + 1]; ++k)
-        if (use[m.list[k]]) best = std::min(best, m.Distance2(cloud[j], x, m.list[k]));
-      const double bound = m.radius[j] - moved;
-      if (bound > 0 && best <= bound * bound) {
-        (*d2)[j] = best;
-      } else {
-        failed.push_back(j);
-      }
-    }
-    if (failed.size() * 20 <= cloud.size()) {  // at most 5 %: those by a full query
-      for (std::size_t j : failed) (*d2)[j] = full().SquaredDistance(cloud[j]);
-      m.stats.listed += static_cast<long>(cloud.size() - failed.size());
-      m.stats.fallbacks += static_cast<long>(failed.size());
-      return;
+  d2->assign(cloud.size(), inf);
+  const double rho = m.radius;
+  m.stats.radius = rho;
+  for (std::size_t f = 0; f < m.triangles.size(); ++f) {
+    if (!use[f]) continue;
+    const fem::Triangle& t = m.triangles[f];
+    const Eigen::Vector3d &a = x[t[0]], &b = x[t[1]], &c = x[t[2]];
+    const Eigen::Vector3d centre = (a + b + c) / 3.0;
+    const double r = std::sqrt(std::max({(a - centre).squaredNorm(), (b - centre).squaredNorm(),
+                                         (c - centre).squaredNorm()}));
+    const double search = (r + rho) * (1 + 1e-9);
+    m.cloud->WithinRadius(centre, search * search, &m.found);
+    for (const auto& [j, s2] : m.found) {
+      // No point of the triangle is nearer than |q - centre| - r: skip a pair that cannot win.
+      const double lower = std::sqrt(s2) - r;
+      double& best = (*d2)[j];
+      if (lower > 0 && lower * lower >= best) continue;
+      const Eigen::Vector3d& q = cloud[j];
+      best = std::min(best, (ClosestPointOnTriangle(q, a, b, c) - q).squaredNorm());
+      ++m.stats.pairs;
     }
   }
-  if (step <= 0.25 * m.skin) {  // the shapes have settled: lists will pay
-    m.Build(x, full(), cloud, d2);
-    return;
+  // The points without a triangle within rho: full queries.
+  const double accept = rho * rho;
+  std::optional<SurfaceDistance> full;
+  long fallbacks = 0;
+  for (std::size_t j = 0; j < cloud.size(); ++j) {
+    if ((*d2)[j] <= accept) continue;
+    if (!full) full.emplace(x, m.triangles, use, m.samples_per_edge);
+    (*d2)[j] = full->SquaredDistance(cloud[j]);
+    ++fallbacks;
   }
-  m.built = false;
-  ++m.stats.plain_calls;
-  for (std::size_t j = 0; j < cloud.size(); ++j) (*d2)[j] = full().SquaredDistance(cloud[j]);
+  m.stats.fallbacks += fallbacks;
+  m.stats.swept += static_cast<long>(cloud.size()) - fallbacks;
+  // The next call's rho: the balls of the 95th percentile, a little widened.
+  if (!cloud.empty()) {
+    m.distances.assign(d2->begin(), d2->end());
+    const auto q95 = m.distances.begin() + static_cast<std::ptrdiff_t>(0.95 * (m.distances.size() - 1));
+    std::nth_element(m.distances.begin(), q95, m.distances.end());
+    m.radius = std::clamp(1.25 * std::sqrt(*q95), m.min_radius, m.max_radius);
+  }
 }
 
 namespace {

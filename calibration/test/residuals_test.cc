@@ -192,21 +192,25 @@ TEST(SurfaceDistance, MatchesBruteForceOverEveryTriangle) {
 }
 
 TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChange) {
-  // A calibration-like sequence: large steps (plain queries), then ever smaller ones (lists
-  // built and reused), a jump (lists dropped), flags that change on the way. Every call must
-  // give SurfaceDistance's values exactly, and the lists must have answered most queries.
+  // A calibration-like sequence: large steps, then ever smaller ones, a jump, flags that
+  // change on the way. Every call must give SurfaceDistance's values exactly; the sweep must
+  // answer almost every point, and the far points (beyond max_radius) by a full query.
   std::mt19937 rng(11);
   std::vector<Eigen::Vector3d> rest;
   std::vector<fem::Triangle> tris;
   BumpySphere(rng, &rest, &tris);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<Eigen::Vector3d> cloud(3000);
-  for (auto& q : cloud) {  // near the surface, some inside, a few far
+  int far = 0;
+  for (auto& q : cloud) {  // near the surface, some inside, a few far (3x the radius)
     const Eigen::Vector3d dir = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-    q = dir * (0.05 + 0.004 * g(rng)) * (std::uniform_int_distribution<int>(0, 30)(rng) ? 1 : 3);
+    const bool near = std::uniform_int_distribution<int>(0, 30)(rng) != 0;
+    far += !near;
+    q = dir * (0.05 + 0.004 * g(rng)) * (near ? 1 : 3);
   }
-  // Edge ~0.01 (a 2-level icosphere of radius 0.05): skin 0.0025.
-  CloudSurfaceDistance cache(tris, 0.0025, 4);
+  ASSERT_GT(far, 30);
+  // Edge ~0.01 (a 2-level icosphere of radius 0.05): sweep radius 0.0025 to 0.01.
+  CloudSurfaceDistance cache(tris, 0.0025, 0.01, 4);
   std::vector<Eigen::Vector3d> mode(rest.size());  // a smooth deformation mode
   for (std::size_t i = 0; i < rest.size(); ++i)
     mode[i] = Eigen::Vector3d(std::sin(40 * rest[i].y()), std::cos(30 * rest[i].z()),
@@ -214,11 +218,12 @@ TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChan
   const std::vector<double> amplitudes = {0.02,  -0.01, 0.005, 0.004,  0.0041, 0.00405, 0.00404,
                                           0.004, 0.0039, 0.0039, -0.015, 0.001, 0.0011, 0.00105};
   std::vector<double> d2;
+  long fallbacks_before = 0;
   for (std::size_t call = 0; call < amplitudes.size(); ++call) {
     std::vector<Eigen::Vector3d> x(rest.size());
     for (std::size_t i = 0; i < rest.size(); ++i) x[i] = rest[i] + amplitudes[call] * mode[i];
     // Holes that move (1/11 of the triangles, other ones each call; from call 6 on 2 % more at
-    // random): points lose their listed nearest triangle and need the certificate.
+    // random): a point's nearest triangle may be off, its nearest flagged one farther.
     std::vector<bool> use(tris.size());
     std::bernoulli_distribution off(call >= 6 ? 0.02 : 0.0);
     for (std::size_t f = 0; f < tris.size(); ++f) use[f] = f % 11 != call % 11 && !off(rng);
@@ -227,13 +232,19 @@ TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChan
     ASSERT_EQ(d2.size(), cloud.size());
     for (std::size_t j = 0; j < cloud.size(); ++j)
       ASSERT_EQ(d2[j], full.SquaredDistance(cloud[j])) << "call " << call << " point " << j;
+    const auto& st = cache.stats();
+    EXPECT_GE(st.radius, 0.0025);
+    EXPECT_LE(st.radius, 0.01);
+    // At least the far points (0.1 from the surface) need a full query.
+    EXPECT_GE(st.fallbacks - fallbacks_before, far) << "call " << call;
+    fallbacks_before = st.fallbacks;
   }
   const auto& st = cache.stats();
   EXPECT_EQ(st.calls, static_cast<long>(amplitudes.size()));
-  EXPECT_GE(st.plain_calls, 3);  // the large steps
-  EXPECT_GE(st.builds, 2);       // settled twice
-  EXPECT_GT(st.listed, 5L * static_cast<long>(cloud.size()));
-  EXPECT_LT(st.fallbacks, st.listed / 5);
+  EXPECT_EQ(st.swept + st.fallbacks, static_cast<long>(amplitudes.size() * cloud.size()));
+  EXPECT_LT(st.fallbacks, st.swept / 5);  // the far points, the holes, the noise tail
+  // A few point-triangle tests per point, not one per triangle.
+  EXPECT_LT(st.pairs, 20 * st.swept);
 }
 
 TEST(SurfaceChamferError, VanishesForACloudOnTheSurfaceAndMatchesBruteForce) {

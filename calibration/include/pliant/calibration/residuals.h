@@ -85,32 +85,30 @@ class SurfaceDistance {
   /// triangle). The surface must not be empty.
   double SquaredDistance(const Eigen::Vector3d& q, Eigen::Vector3d* closest = nullptr,
                          Eigen::Vector3d* normal = nullptr) const;
-  /// Every flagged triangle at most `radius` (m) from q, as indices into the constructor's
-  /// `triangles`, unsorted.
-  void TrianglesWithin(const Eigen::Vector3d& q, double radius, std::vector<int>* out) const;
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-/// The second term's distances for one fixed cloud to a surface that moves a little between
-/// calls (a frame's simulated mesh during a calibration): exact, the values of
-/// SurfaceDistance, at a fraction of its cost once the optimiser has settled. A Verlet
-/// neighbour list [Verlet 1967, as molecular dynamics keeps its pair lists]: each cloud point
-/// keeps every triangle (flagged or not) within R = d + skin of it at a reference shape, d its
-/// distance then. No vertex has since moved more than D, so no unlisted triangle is nearer
-/// than R - D: a listed, flagged triangle at distance <= R - D is the exact answer. A point
-/// without that certificate is answered by a full SurfaceDistance query; the lists are
-/// rebuilt when the shape has moved more than skin / 2, or many points lack it, and only
-/// once successive shapes lie within skin / 4 of each other (while the optimiser still takes
-/// large steps, every call is a plain SurfaceDistance query).
+/// The second term's distances for one fixed cloud to a surface that changes between calls (a
+/// frame's simulated mesh during a calibration): exact, the values of SurfaceDistance, at a
+/// fraction of its cost. The sweep runs over the triangles instead of the points: each flagged
+/// triangle, inside the ball B(c, r) of its centroid c and largest corner distance r, collects
+/// the cloud points within r + rho of c from a kd-tree of the cloud built once, and lowers their
+/// running minimum. Every point within rho of a triangle lies in that ball, so a point whose
+/// minimum is <= rho has met its nearest triangle: the minimum is exact, the same number as
+/// SurfaceDistance's (the same ClosestPointOnTriangle on the same corners). The few points
+/// farther than rho from every flagged triangle get a full SurfaceDistance query. rho follows
+/// the data: 1.25 x the 95th percentile of the last call's distances, within [min_radius,
+/// max_radius], so that almost every point is answered by the sweep and the balls stay small.
 class CloudSurfaceDistance {
  public:
-  /// The surface's triangles (indices into the positions of each call), the skin (m, > 0)
-  /// and SurfaceDistance's samples_per_edge.
-  CloudSurfaceDistance(std::vector<fem::Triangle> triangles, double skin,
-                       int samples_per_edge = 4);
+  /// The surface's triangles (indices into the positions of each call), the sweep radius's
+  /// bounds (m, 0 < min_radius <= max_radius) and SurfaceDistance's samples_per_edge (for the
+  /// full queries).
+  CloudSurfaceDistance(std::vector<fem::Triangle> triangles, double min_radius,
+                       double max_radius, int samples_per_edge = 4);
   ~CloudSurfaceDistance();
   CloudSurfaceDistance(CloudSurfaceDistance&&) noexcept;
   CloudSurfaceDistance& operator=(CloudSurfaceDistance&&) noexcept;
@@ -123,10 +121,10 @@ class CloudSurfaceDistance {
   /// Counters since construction.
   struct Stats {
     long calls = 0;
-    long builds = 0;        ///< list (re)builds
-    long plain_calls = 0;   ///< calls answered by SurfaceDistance alone
-    long listed = 0;        ///< point queries answered from the lists
-    long fallbacks = 0;     ///< point queries without a certificate (full query)
+    long swept = 0;       ///< point queries answered by the sweep
+    long fallbacks = 0;   ///< point queries answered by a full SurfaceDistance query
+    long pairs = 0;       ///< point-triangle distances computed by the sweep
+    double radius = 0;    ///< rho of the last call (m)
   };
   const Stats& stats() const;
 
