@@ -325,11 +325,21 @@ std::vector<FrameSimulation> PressSimulation::Simulate(fem::ThreadPool* pool,
   const bool parallel = pool != nullptr && pool->size() > 1 && n > 1 && analysed_;
   std::atomic<int> next{0};
   std::vector<std::exception_ptr> errors(parallel ? pool->size() : 1);
+  // Longest first; ties (the first call: no times yet) in frame order.
+  last_seconds_.resize(n, 0.0);
+  std::vector<int> order(n);
+  for (int k = 0; k < n; ++k) order[k] = k;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return last_seconds_[a] > last_seconds_[b]; });
   auto work = [&](int t) {
     try {
-      for (int k = next.fetch_add(1); k < n; k = next.fetch_add(1)) {
+      for (int i = next.fetch_add(1); i < n; i = next.fetch_add(1)) {
+        const int k = order[i];
+        const auto t0 = std::chrono::steady_clock::now();
         out[k] = SimulateFrame(k);
         if (after) after(k, out[k], t);
+        last_seconds_[k] =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       }
     } catch (...) {
       errors[t] = std::current_exception();

@@ -104,10 +104,12 @@ class PressSimulation {
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
-  /// `pool`, the frames are handed out to its threads as they come free (each frame has its
-  /// own scene, so the result does not depend on the thread count). `after(k, sim, t)` runs
-  /// on the thread t that solved frame k, right after it: per-frame work that follows the
-  /// solve (visibility, residuals) runs in parallel too.
+  /// `pool`, the frames are handed out to its threads as they come free, longest first (by
+  /// the last call's time of each frame, its solve and `after`): the longest-processing-time
+  /// rule, which leaves the least idle time at the end of the call. Each frame has its own
+  /// scene, so the result depends neither on the thread count nor on the order.
+  /// `after(k, sim, t)` runs on the thread t that solved frame k, right after it: per-frame
+  /// work that follows the solve (visibility, residuals) runs in parallel too.
   using AfterFrame = std::function<void(int k, const FrameSimulation& sim, int thread)>;
   std::vector<FrameSimulation> Simulate(fem::ThreadPool* pool = nullptr,
                                         const AfterFrame& after = {});
@@ -129,6 +131,7 @@ class PressSimulation {
   Eigen::VectorXd template_values_;
   Eigen::VectorXd last_unit_;
   double warm_start_radius_ = 0.02;
+  std::vector<double> last_seconds_;  ///< per frame, the last Simulate's solve + after (s)
   bool cold_start_ = true;
   bool analysed_ = false;  ///< every scene has been solved once
 };
