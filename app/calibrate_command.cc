@@ -34,6 +34,7 @@ struct CalibrateArgs {
   double xtol = calibration::NelderMeadOptions{}.xtol_abs;
   double ftol = calibration::NelderMeadOptions{}.ftol_rel;
   double merge_radius = calibration::NelderMeadOptions{}.merge_radius;
+  double basin_radius = calibration::NelderMeadOptions{}.basin_radius;
   double voxel = 0.0;
   bool no_align = false;
   std::string refine_alignment = "none";
@@ -60,6 +61,8 @@ int RunCalibrate(const CalibrateArgs& a) {
                      " must be in [0, 1)");
   PLIANT_CHECK_INPUT(a.merge_radius >= 0 && a.merge_radius < 1, SourceLocation{"--merge-radius"},
                      "merge-radius = ", a.merge_radius, " must be in [0, 1)");
+  PLIANT_CHECK_INPUT(a.basin_radius >= 0 && a.basin_radius < 1, SourceLocation{"--basin-radius"},
+                     "basin-radius = ", a.basin_radius, " must be in [0, 1)");
   PLIANT_CHECK_INPUT(a.voxel >= 0 && std::isfinite(a.voxel), SourceLocation{"--voxel"},
                      "voxel = ", a.voxel, " must be >= 0 (m)");
   calibration::CalibrationOptions o;
@@ -87,6 +90,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.optimizer.xtol_abs = a.xtol;
   o.optimizer.ftol_rel = a.ftol;
   o.optimizer.merge_radius = a.merge_radius;
+  o.optimizer.basin_radius = a.basin_radius;
   o.filter.voxel = a.voxel;
   o.align = !a.no_align;
   if (a.refine_alignment == "none") {
@@ -221,7 +225,12 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--merge-radius", args->merge_radius,
                   "Stop a start that comes this near (unit cube) an earlier start's end, no "
-                  "better (0: run every start to convergence)")
+                  "better (0 with --basin-radius 0: run every start to convergence)")
+      ->capture_default_str();
+  cmd->add_option("--basin-radius", args->basin_radius,
+                  "Within this (unit cube) of an earlier start's end, no better, test for a "
+                  "hill between the two (objective on the segment) and stop the start if "
+                  "there is none (0: no test)")
       ->capture_default_str();
   cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
   cmd->add_option("--refine", args->refine,

@@ -568,7 +568,9 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     if (result.optimizer.starts[s].merged_into >= 0)
       Log(options, StrCat("start ", s + 1, " entered the basin of start ",
                           result.optimizer.starts[s].merged_into + 1, " after ",
-                          result.optimizer.starts[s].evaluations, " evaluations: stopped"));
+                          result.optimizer.starts[s].evaluations, " evaluations (",
+                          result.optimizer.starts[s].basin_test_evaluations,
+                          " of them hill-valley tests): stopped"));
   int evaluations = result.optimizer.evaluations;
 
   // 4b. The alignment again, on every frame at the first optimum's shapes, then a refit from
@@ -922,7 +924,8 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     }
     starts.push_back({{"start", p0}, {"end", p1}, {"error_m2", s.value},
                       {"evaluations", s.evaluations}, {"nlopt_result", s.nlopt_result},
-                      {"merged_into", s.merged_into}});
+                      {"merged_into", s.merged_into},
+                      {"basin_test_evaluations", s.basin_test_evaluations}});
   }
   j["starts"] = starts;
   j["iterations"] = static_cast<int>(r.optimizer.trace.size());

@@ -26,6 +26,9 @@ struct Context {
   NelderMeadResult* result;
   int start = 0;
   double merge_radius = 0;
+  double basin_radius = 0, basin_test_spacing = 0.125;
+  std::vector<double> last_test_distance;  // per earlier start, of the last failed test
+  int basin_test_evaluations = 0;
   int merged_into = -1;
   int calls = 0;  // within the start
   double best = HUGE_VAL;
@@ -63,13 +66,41 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
   }
   if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, v, c.best);
   // In an earlier start's basin: stop (NLopt returns the best point so far).
-  if (c.merge_radius > 0 && c.simplex.size() == n + 1) {
-    const auto& [best, u_best] = c.simplex.front();
+  if (c.simplex.size() == n + 1) {
+    const double best = c.simplex.front().first;
+    const Eigen::VectorXd u_best = c.simplex.front().second;
     for (std::size_t k = 0; k < c.result->starts.size(); ++k) {
       const StartResult& done = c.result->starts[k];
-      if ((u_best - done.u).lpNorm<Eigen::Infinity>() <= c.merge_radius && best >= done.value) {
+      const double d = (u_best - done.u).lpNorm<Eigen::Infinity>();
+      if (!(best >= done.value)) continue;
+      if (c.merge_radius > 0 && d <= c.merge_radius) {
         c.merged_into = static_cast<int>(k);
         throw nlopt::forced_stop();
+      }
+      c.last_test_distance.resize(c.result->starts.size(), HUGE_VAL);
+      if (c.basin_radius > 0 && d <= c.basin_radius && d <= 0.5 * c.last_test_distance[k]) {
+        // The hill-valley test: a hill on the segment separates the basins. A point below
+        // the earlier end shows that end was not its basin's floor: no merge either (the
+        // start goes on, and may get there).
+        const int points = std::max(1, static_cast<int>(std::ceil(d / c.basin_test_spacing)));
+        bool hill = false, lower = false;
+        for (int i = 1; i <= points && !hill && !lower; ++i) {
+          const double t = static_cast<double>(i) / (points + 1);
+          const Eigen::VectorXd p = u_best + t * (done.u - u_best);
+          double value = (*c.f)(p);
+          if (!std::isfinite(value)) value = 1e300;
+          ++c.calls;
+          ++c.basin_test_evaluations;
+          ++c.result->evaluations;
+          if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, value, c.best);
+          hill = value > best;  // best >= done.value: the larger end value
+          lower = value < done.value;
+        }
+        if (!hill && !lower) {
+          c.merged_into = static_cast<int>(k);
+          throw nlopt::forced_stop();
+        }
+        c.last_test_distance[k] = d;
       }
     }
   }
@@ -102,6 +133,8 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
     opt.set_initial_step(step);
     Context c{&f, &on_evaluation, &result, s};
     c.merge_radius = options.merge_radius;
+    c.basin_radius = options.basin_radius;
+    c.basin_test_spacing = options.basin_test_spacing;
     opt.set_min_objective(Objective, &c);
     StartResult sr;
     sr.u0 = centres[s];
@@ -121,6 +154,7 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
       sr.value = c.simplex.front().first;
     }
     sr.evaluations = c.calls;
+    sr.basin_test_evaluations = c.basin_test_evaluations;
     if (sr.value < result.value) {
       result.value = sr.value;
       result.u = sr.u;

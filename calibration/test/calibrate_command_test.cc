@@ -157,6 +157,8 @@ TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
   expect(Pliant("calibrate " + rec + " --threads -1"), "--threads: error: threads = -1");
   expect(Pliant("calibrate " + rec + " --merge-radius 1.5"),
          "--merge-radius: error: merge-radius = 1.5 must be in [0, 1)");
+  expect(Pliant("calibrate " + rec + " --basin-radius -0.1"),
+         "--basin-radius: error: basin-radius = -0.1 must be in [0, 1)");
   expect(Pliant("calibrate " + rec + " --xtol 0"), "--xtol: error: xtol = 0 must be in (0, 1)");
   expect(Pliant("calibrate " + rec + " --element-order 3"),
          "--element-order: error: element-order = 3 must be 1 (linear tetrahedra) or 2");

@@ -21,6 +21,7 @@ TEST(NelderMead, FindsTheMinimumOfAnIllConditionedQuadratic) {
   o.ftol_rel = 1e-15;
   o.max_evaluations = 1000;
   o.merge_radius = 0;  // every start to convergence
+  o.basin_radius = 0;
   const NelderMeadResult r = MinimizeNelderMead(f, 2, o);
   ASSERT_EQ(r.starts.size(), 3u);
   for (const auto& s : r.starts) EXPECT_LT((s.u - target).norm(), 1e-5);
@@ -79,29 +80,74 @@ TEST(NelderMead, SeveralStartsEscapeALocalMinimum) {
 TEST(NelderMead, AStartInAnEarlierBasinIsStoppedThere) {
   // One well: the later starts enter the first start's basin and stop at their best point
   // (no better than the first end), with far fewer evaluations and the same optimum; with
-  // merge_radius 0 each runs to convergence.
+  // merge_radius 0 and basin_radius 0 each runs to convergence.
   const Eigen::Vector2d target(0.3, 0.7);
   auto f = [&](const Eigen::VectorXd& u) { return (u - target).squaredNorm() + 1.0; };
-  NelderMeadOptions o;
-  o.xtol_abs = 1e-6;
-  const NelderMeadResult merged = MinimizeNelderMead(f, 2, o);
-  o.merge_radius = 0;
-  const NelderMeadResult full = MinimizeNelderMead(f, 2, o);
-  ASSERT_EQ(merged.starts.size(), 3u);
-  EXPECT_EQ(merged.starts[0].merged_into, -1);
-  for (int s : {1, 2}) {
-    const StartResult& r = merged.starts[s];
-    EXPECT_EQ(r.merged_into, 0) << s;
-    EXPECT_EQ(r.nlopt_result, -5) << s;  // NLOPT_FORCED_STOP
-    EXPECT_LE((r.u - merged.starts[0].u).lpNorm<Eigen::Infinity>(),
-              NelderMeadOptions{}.merge_radius);
-    EXPECT_GE(r.value, merged.starts[0].value);
-    EXPECT_DOUBLE_EQ(f(r.u), r.value);  // the reported point is where that value was found
-    EXPECT_LT(r.evaluations, full.starts[s].evaluations) << s;
-    EXPECT_EQ(full.starts[s].merged_into, -1);
+  for (const double basin : {0.0, NelderMeadOptions{}.basin_radius}) {
+    NelderMeadOptions o;
+    o.xtol_abs = 1e-6;
+    o.basin_radius = basin;
+      const NelderMeadResult merged = MinimizeNelderMead(f, 2, o);
+    o.merge_radius = 0;
+    o.basin_radius = 0;
+    const NelderMeadResult full = MinimizeNelderMead(f, 2, o);
+    ASSERT_EQ(merged.starts.size(), 3u);
+    EXPECT_EQ(merged.starts[0].merged_into, -1);
+    for (int s : {1, 2}) {
+      const StartResult& r = merged.starts[s];
+      EXPECT_EQ(r.merged_into, 0) << s;
+      EXPECT_EQ(r.nlopt_result, -5) << s;  // NLOPT_FORCED_STOP
+      const double d = (r.u - merged.starts[0].u).lpNorm<Eigen::Infinity>();
+      if (basin == 0) {
+        EXPECT_LE(d, NelderMeadOptions{}.merge_radius);
+        EXPECT_EQ(r.basin_test_evaluations, 0);
+      } else {
+        // Stopped by the hill-valley test far from the end (the bowl has no hill), after
+        // one or two test points.
+        EXPECT_GT(d, NelderMeadOptions{}.merge_radius) << s;
+        EXPECT_LE(d, basin);
+        EXPECT_GE(r.basin_test_evaluations, 1);
+        EXPECT_LE(r.basin_test_evaluations, 2);
+      }
+      EXPECT_GE(r.value, merged.starts[0].value);
+      EXPECT_DOUBLE_EQ(f(r.u), r.value);  // the reported point is where that value was found
+      EXPECT_LT(r.evaluations, full.starts[s].evaluations) << s;
+      EXPECT_EQ(full.starts[s].merged_into, -1);
+    }
+    EXPECT_EQ(merged.u, full.starts[0].u);
+    EXPECT_EQ(merged.value, full.starts[0].value);
+    int total = 0;
+    for (const auto& s : merged.starts) total += s.evaluations;
+    EXPECT_EQ(total, merged.evaluations);  // the test points are counted
   }
-  EXPECT_EQ(merged.u, full.starts[0].u);
-  EXPECT_EQ(merged.value, full.starts[0].value);
+}
+
+TEST(NelderMead, TheHillValleyTestKeepsAStartInASeparateNearbyWell) {
+  // Two wells 0.2 apart, within the basin radius: the global one at 0.45 (value 0) and a
+  // shallower one at 0.65 (0.2), a hill between. The second start, in the shallow well,
+  // comes within the radius of the first end at once; the test point on the segment lies on
+  // the hill, so it is not merged and converges to its own minimum.
+  auto f = [](const Eigen::VectorXd& u) {
+    const double x = u[0];
+    return std::min(std::pow((x - 0.45) / 0.05, 2), std::pow((x - 0.65) / 0.05, 2) + 0.2);
+  };
+  NelderMeadOptions o;
+  o.centres = {Eigen::VectorXd::Constant(1, 0.42), Eigen::VectorXd::Constant(1, 0.68)};
+  o.initial_step = 0.02;
+  o.xtol_abs = 1e-7;
+  const NelderMeadResult r = MinimizeNelderMead(f, 1, o);
+  ASSERT_EQ(r.starts.size(), 2u);
+  EXPECT_NEAR(r.starts[0].u[0], 0.45, 1e-5);
+  EXPECT_EQ(r.starts[1].merged_into, -1);
+  EXPECT_GE(r.starts[1].basin_test_evaluations, 1);  // tested, and a hill found
+  EXPECT_NEAR(r.starts[1].u[0], 0.65, 1e-5);
+  EXPECT_NEAR(r.starts[1].value, 0.2, 1e-8);
+  EXPECT_NEAR(r.u[0], 0.45, 1e-5);
+  // Without the hill (one well at 0.45 only), the same second start is merged.
+  auto bowl = [](const Eigen::VectorXd& u) { return std::pow((u[0] - 0.45) / 0.05, 2); };
+  const NelderMeadResult one = MinimizeNelderMead(bowl, 1, o);
+  EXPECT_EQ(one.starts[1].merged_into, 0);
+  EXPECT_LT(one.starts[1].evaluations, r.starts[1].evaluations);
 }
 
 TEST(NelderMead, StartingPointsAreALatinHypercube) {

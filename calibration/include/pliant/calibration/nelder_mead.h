@@ -34,6 +34,17 @@ struct NelderMeadOptions {
   /// there (StartResult::merged_into); it would only converge to the same minimum. 0: every
   /// start runs to convergence.
   double merge_radius = 0.02;
+  /// Hill-valley clustering [Ursem 1999; Maree et al. 2018]: a start whose best point comes
+  /// within this distance (unit cube, max norm) of where an earlier start ended, with a value
+  /// no better than that end's, is tested for a hill between the two: the objective at
+  /// k = ceil(d / basin_test_spacing) evenly spaced interior points of the segment (d its max
+  /// norm length). If none exceeds the larger of the two end values, no hill separates them:
+  /// the start is in that basin and is stopped (merged_into), unless a test point is below
+  /// the earlier end (which then was not its basin's floor). A failed test is repeated only
+  /// once the distance has halved. The test points are objective calls of the start
+  /// (StartResult::basin_test_evaluations). 0: no test, merge_radius alone.
+  double basin_radius = 0.25;
+  double basin_test_spacing = 0.125;
   /// Explicit starting centres (unit cube); empty: StartingPoints(dimension, starts). When
   /// given, `starts` is their number.
   std::vector<Eigen::VectorXd> centres;
@@ -54,6 +65,7 @@ struct StartResult {
   int evaluations = 0;
   int nlopt_result = 0;  ///< nlopt::result code (-5, forced stop, when merged)
   int merged_into = -1;  ///< the earlier start whose basin it entered, or -1
+  int basin_test_evaluations = 0;  ///< objective calls of its hill-valley tests
 };
 
 struct NelderMeadResult {
