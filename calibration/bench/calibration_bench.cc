@@ -9,7 +9,8 @@
 //    point load and the generator's table stiffness; mean and spread of |dE|/E and |dnu| over
 //    the seeds (10 in the full run).
 //  - ControlCylinder: the CalculiX example recording, against its truth.json.
-//  - Timing: a mesh of ~5,000 tetrahedra, 4 loaded frames of ~50,000 points each.
+//  - Timing: a mesh of ~5,000 tetrahedra, 4 loaded frames of ~50,000 points each (the 20 s
+//    target), every default (3 starts, 2 threads).
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -113,8 +114,10 @@ BENCHMARK(ControlCylinder)->Unit(benchmark::kSecond)->Iterations(1);
 void Timing(benchmark::State& state) {
   SynthOptions s;
   s.seed = 3;
-  s.element_size = Full() ? 0.0056 : 0.012;  // ~5,000 tetrahedra in the full run
-  s.camera_distance = 0.33;                   // ~50,000 points per cloud
+  // The full run is docs/calibration.md's 20 s case (`pliant synth --seed 3 --element-size
+  // 0.0066 --distance 0.28 --frames 4`): 5433 tetrahedra, ~52,000 points per cloud.
+  s.element_size = Full() ? 0.0066 : 0.012;
+  s.camera_distance = 0.28;
   s.forces = {0.0, 0.1, 0.2, 0.3, 0.4};
   if (!Full()) s.stride = 4;
   const SynthResult synth = MakeSyntheticRecording(s);
