@@ -292,8 +292,9 @@ void CloudSurfaceDistance::SquaredDistances(const std::vector<Eigen::Vector3d>& 
     const double search = (r + rho) * (1 + 1e-9);
     m.cloud->WithinRadius(centre, search * search, &m.found);
     for (const auto& [j, s2] : m.found) {
-      // No point of the triangle is nearer than |q - centre| - r: skip a pair that cannot win.
-      const double lower = std::sqrt(s2) - r;
+      // No point of the triangle is nearer than |q - centre| - r: skip a pair that cannot win
+      // (the bound shrunk by 1e-9, so that its rounding never skips a winner).
+      const double lower = (std::sqrt(s2) - r) * (1 - 1e-9);
       double& best = (*d2)[j];
       if (lower > 0 && lower * lower >= best) continue;
       const Eigen::Vector3d& q = cloud[j];
