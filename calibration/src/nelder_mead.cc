@@ -67,6 +67,7 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
   if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, v, c.best);
   // In an earlier start's basin: stop (NLopt returns the best point so far).
   if (c.simplex.size() == n + 1) {
+    c.last_test_distance.resize(c.result->starts.size(), HUGE_VAL);
     const double best = c.simplex.front().first;
     const Eigen::VectorXd u_best = c.simplex.front().second;
     for (std::size_t k = 0; k < c.result->starts.size(); ++k) {
@@ -77,7 +78,6 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
         c.merged_into = static_cast<int>(k);
         throw nlopt::forced_stop();
       }
-      c.last_test_distance.resize(c.result->starts.size(), HUGE_VAL);
       if (c.basin_radius > 0 && d <= c.basin_radius && d <= 0.5 * c.last_test_distance[k]) {
         // The hill-valley test: a hill on the segment separates the basins. A point below
         // the earlier end shows that end was not its basin's floor: no merge either (the
@@ -92,6 +92,7 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
           ++c.calls;
           ++c.basin_test_evaluations;
           ++c.result->evaluations;
+          c.best = std::min(c.best, value);
           if (*c.on_evaluation) (*c.on_evaluation)(c.start, c.result->evaluations, value, c.best);
           hill = value > best;  // best >= done.value: the larger end value
           lower = value < done.value;

@@ -246,7 +246,6 @@ struct CloudSurfaceDistance::Impl {
   std::vector<fem::Triangle> triangles;
   double min_radius = 0, max_radius = 0, radius = 0;
   int samples_per_edge = 4;
-  std::optional<PointTree> cloud;  // built at the first call
   std::vector<std::pair<std::size_t, double>> found;
   std::vector<double> distances;   // for the percentile
   Stats stats;
@@ -271,12 +270,10 @@ const CloudSurfaceDistance::Stats& CloudSurfaceDistance::stats() const { return 
 
 void CloudSurfaceDistance::SquaredDistances(const std::vector<Eigen::Vector3d>& x,
                                             const std::vector<bool>& use,
-                                            const std::vector<Eigen::Vector3d>& cloud,
-                                            std::vector<double>* d2) {
+                                            const PointTree& tree, std::vector<double>* d2) {
   Impl& m = *impl_;
   PLIANT_ASSERT(use.size() == m.triangles.size(), "one flag per triangle");
-  if (!m.cloud) m.cloud.emplace(cloud);
-  PLIANT_ASSERT(cloud.size() == m.cloud->points().size(), "CloudSurfaceDistance: another cloud");
+  const std::vector<Eigen::Vector3d>& cloud = tree.points();
   ++m.stats.calls;
   const double inf = std::numeric_limits<double>::infinity();
   d2->assign(cloud.size(), inf);
@@ -290,7 +287,7 @@ void CloudSurfaceDistance::SquaredDistances(const std::vector<Eigen::Vector3d>& 
     const double r = std::sqrt(std::max({(a - centre).squaredNorm(), (b - centre).squaredNorm(),
                                          (c - centre).squaredNorm()}));
     const double search = (r + rho) * (1 + 1e-9);
-    m.cloud->WithinRadius(centre, search * search, &m.found);
+    tree.WithinRadius(centre, search * search, &m.found);
     for (const auto& [j, s2] : m.found) {
       // No point of the triangle is nearer than |q - centre| - r: skip a pair that cannot win
       // (the bound shrunk by 1e-9, so that its rounding never skips a winner).
@@ -386,7 +383,7 @@ ChamferResult SurfaceChamferError(const SurfacePoints& model_x, CloudSurfaceDist
   if (std::find(use.begin(), use.end(), true) == use.end())
     return SurfaceChamfer(model_x, cloud, alpha, nullptr);
   return SurfaceChamfer(model_x, cloud, alpha, [&](std::vector<double>* d2) {
-    distances.SquaredDistances(x, use, cloud.points(), d2);
+    distances.SquaredDistances(x, use, cloud, d2);
   });
 }
 

@@ -209,6 +209,7 @@ TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChan
     q = dir * (0.05 + 0.004 * g(rng)) * (near ? 1 : 3);
   }
   ASSERT_GT(far, 30);
+  const PointTree cloud_tree(cloud);
   // Edge ~0.01 (a 2-level icosphere of radius 0.05): sweep radius 0.0025 to 0.01.
   CloudSurfaceDistance cache(tris, 0.0025, 0.01, 4);
   std::vector<Eigen::Vector3d> mode(rest.size());  // a smooth deformation mode
@@ -227,7 +228,7 @@ TEST(CloudSurfaceDistance, EqualsTheFullQueryWhileTheSurfaceMovesAndItsFlagsChan
     std::vector<bool> use(tris.size());
     std::bernoulli_distribution off(call >= 6 ? 0.02 : 0.0);
     for (std::size_t f = 0; f < tris.size(); ++f) use[f] = f % 11 != call % 11 && !off(rng);
-    cache.SquaredDistances(x, use, cloud, &d2);
+    cache.SquaredDistances(x, use, cloud_tree, &d2);
     const SurfaceDistance full(x, tris, use, 4);
     ASSERT_EQ(d2.size(), cloud.size());
     for (std::size_t j = 0; j < cloud.size(); ++j)

@@ -95,8 +95,8 @@ class SurfaceDistance {
 /// frame's simulated mesh during a calibration): exact, the values of SurfaceDistance, at a
 /// fraction of its cost. The sweep runs over the triangles instead of the points: each flagged
 /// triangle, inside the ball B(c, r) of its centroid c and largest corner distance r, collects
-/// the cloud points within r + rho of c from a kd-tree of the cloud built once, and lowers their
-/// running minimum. Every point within rho of a triangle lies in that ball, so a point whose
+/// the cloud points within r + rho of c from the cloud's kd-tree (the caller's, the one of
+/// eq. (4)'s first term), and lowers their running minimum. Every point within rho of a triangle lies in that ball, so a point whose
 /// minimum is <= rho has met its nearest triangle: the minimum is exact, the same number as
 /// SurfaceDistance's (the same ClosestPointOnTriangle on the same corners). The few points
 /// farther than rho from every flagged triangle get a full SurfaceDistance query. rho follows
@@ -112,11 +112,12 @@ class CloudSurfaceDistance {
   ~CloudSurfaceDistance();
   CloudSurfaceDistance(CloudSurfaceDistance&&) noexcept;
   CloudSurfaceDistance& operator=(CloudSurfaceDistance&&) noexcept;
-  /// Squared distances (m^2) from each cloud point to the union of the `use`-flagged
+  /// Squared distances (m^2) from each point of `cloud` to the union of the `use`-flagged
   /// triangles at positions x; equal to SurfaceDistance(x, triangles, use).SquaredDistance.
-  /// The cloud must be the same at every call. At least one triangle must be flagged.
+  /// The cloud should be the same at every call (rho follows its last distances). At least
+  /// one triangle must be flagged.
   void SquaredDistances(const std::vector<Eigen::Vector3d>& x, const std::vector<bool>& use,
-                        const std::vector<Eigen::Vector3d>& cloud, std::vector<double>* d2);
+                        const PointTree& cloud, std::vector<double>* d2);
 
   /// Counters since construction.
   struct Stats {
