@@ -14,8 +14,9 @@
 //     (nelder_mead.h);
 //  6. uncertainty: H, the finite-difference Hessian of e at the optimum in natural coordinates
 //     (ln p for log-scaled parameters, p for linear ones). With e a mean of N squared residuals
-//     of noise sigma, N e / (2 sigma^2) is the negative log-likelihood, so
-//         Cov = sigma^2 / N (H / 2)^-1,    N = sum over frames of n_XV,
+//     of noise sigma, N e / (2 sigma^2) is the negative log-likelihood; e / (1 + alpha) is
+//     that mean (both terms weighted), so
+//         Cov = sigma^2 / N (H / (2 (1 + alpha)))^-1,    N = sum over frames of n_XV,
 //     a lower bound (the residuals are not independent and the model is not exact). A
 //     parameter is flagged not identifiable when H is not positive definite along it, its
 //     1-sigma interval exceeds half its range, or its relative sigma exceeds 50 %.
@@ -53,8 +54,8 @@ struct CalibrationOptions {
   /// to its nearest cloud point) is biased by the noise (the nearest of many noisy points lies
   /// nearer than the surface, by an amount that follows the cloud's local density, which the
   /// deformed shape changes); it keeps its role (model surface the cloud does not cover) at a
-  /// third of the weight. Measured on 20 synthetic seeds (docs/calibration.md): alpha 1, 3, 10
-  /// give mean |dnu| 0.027, 0.019, 0.016; 3 keeps the control cylinder's E within 5 %.
+  /// third of the weight. Larger alpha lowers the nu scatter on noisy data; 3 takes most of
+  /// that gain while a coarse linear mesh's E stays within 5 % (docs/calibration.md, "alpha").
   double alpha = 3.0;
   /// X_V of eq. (4): the visible vertices (refine = 1, the paper), or the visible surface
   /// k-subdivided (refine = k: points splitting each visible edge in k and the triangles'
@@ -77,9 +78,8 @@ struct CalibrationOptions {
   /// the noise), then refit from that optimum. kUnobserved moves only along the motions whose
   /// point-to-plane information in the alignment frame is below unobserved_ratio of the
   /// largest (nothing to do, no refit, for an object without symmetry); kAll moves in all six.
-  /// Off by default: on 10 synthetic cylinders kUnobserved brought |dnu| from 0.033 to 0.022,
-  /// but on the CalculiX control cylinder it turned the alignment 2.1 degrees about the axis
-  /// to absorb model error (E -4 % -> -11 %), kAll -11 % too (docs/calibration.md).
+  /// Off by default: where the model is not exact (a coarse mesh, another load footprint) the
+  /// free motions absorb model error into the alignment and bias E (docs/calibration.md).
   AlignmentRefinementMode refine_alignment = AlignmentRefinementMode::kNone;
   double unobserved_ratio = 1e-3;
   int surface_samples = 20000;       ///< points sampled on the visible rest surface (ICP, noise)

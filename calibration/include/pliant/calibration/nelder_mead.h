@@ -22,9 +22,8 @@ struct NelderMeadOptions {
   int starts = 3;                 ///< starting simplexes (Latin-hypercube spread centres)
   double initial_step = 0.15;     ///< initial simplex edge, unit-cube units
   /// Stop when a step moves every coordinate less than this (unit cube), or the value changes
-  /// by less than ftol_rel of itself. 1e-3 is 5e-4 in nu, a tenth of the statistical sigma of
-  /// the synthetic recordings' nu (docs/calibration.md): tighter tolerances (1e-4, 1e-7) cost
-  /// 20 % more evaluations and moved the 10 synthetic fits by 0.1 % in E, 0.0007 in nu.
+  /// by less than ftol_rel of itself. 1e-3 of the default nu range is 5e-4 in nu, a tenth of
+  /// the statistical sigma_nu of a typical recording (docs/calibration.md).
   double xtol_abs = 1e-3;
   double ftol_rel = 1e-6;
   int max_evaluations = 200;      ///< per start
@@ -40,7 +39,7 @@ struct NelderMeadOptions {
   /// k = ceil(d / basin_test_spacing) evenly spaced interior points of the segment (d its max
   /// norm length). If none exceeds the larger of the two end values, no hill separates them:
   /// the start is in that basin and is stopped (merged_into), unless a test point is below
-  /// the earlier end (which then was not its basin's floor). A failed test is repeated only
+  /// the earlier end (which then is not its basin's floor). A failed test is repeated only
   /// once the distance has halved. The test points are objective calls of the start
   /// (StartResult::basin_test_evaluations). 0: no test, merge_radius alone.
   double basin_radius = 0.25;

@@ -4,8 +4,9 @@
 // A template scene (calibration/data/press.xml by default) describes the physics: the FEM, the
 // load spread, the frictionless penalty table, the static solver. PressSimulation keeps one
 // core::Scene per loaded frame alive for the whole calibration, so each evaluation only sets
-// the fitted fields (Scene::SetField) and steps: the CalibrationSolver rebuilds its model,
-// keeps the CHOLMOD symbolic analysis and starts Newton from the previous equilibrium.
+// the fitted fields (Scene::SetField) and steps: the CalibrationSolver sets a new material on
+// its built model in place (or rebuilds the model when another field changed), keeps the
+// CHOLMOD symbolic analysis and starts Newton from the previous equilibrium when it is near.
 //
 // Fitted parameters are written `path.field[:lower:upper[:log|lin]]`, e.g.
 // `object/fem.youngModulus:100:1e7:log`. Any int or double field of any component of the
@@ -97,10 +98,9 @@ class PressSimulation {
   /// The next Simulate warm-starts from the last equilibrium if the unit-cube step from the
   /// last values is at most `warm_start_radius` (max norm), else starts from the rest shape:
   /// from far away Newton may reach another equilibrium (elements inverted under a point
-  /// load), which would make the error depend on the evaluation order. A radius of 0.25 (a
-  /// whole simplex of the default size) left the synthetic fits unchanged, but on the CalculiX
-  /// patch cylinder a warm start 5x stiffer than the new E reached another equilibrium (e
-  /// 3.9e-7 m^2 where a start from rest gives 1.0e-6): the radius stays 0.02.
+  /// load), which would make the error depend on the evaluation order. The radius is kept
+  /// small (0.02) because a start from an equilibrium several times stiffer can reach such
+  /// another equilibrium on real data (docs/calibration.md, "Warm start").
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
