@@ -1,4 +1,4 @@
-// The hand drawn by the renderer from its kinematics (issue 5's visual model): scenes/hand/
+// The hand drawn by the renderer from its kinematics (the hand's visual model): scenes/hand/
 // hand_visual.xml at two motor configurations, each compared with its reference picture, and
 // the two pictures must differ where the fingers moved. Refresh the references on purpose with
 // PLIANT_UPDATE_REFERENCES=1 (then look at them).

@@ -1,4 +1,4 @@
-// Calibration figures (docs/calibration.md). Run by hand for the figures:
+// Calibration figures (docs/benchmarks.md, written by scripts/bench.sh). By hand:
 //   PLIANT_BENCH_FULL=1 build/<dir>/bin/calibration_calibration_bench
 // Without PLIANT_BENCH_FULL (the ctest smoke run) each benchmark does a reduced case (one
 // seed, a coarse mesh, few evaluations) so that it stays short.
@@ -114,7 +114,7 @@ BENCHMARK(ControlCylinder)->Unit(benchmark::kSecond)->Iterations(1);
 void Timing(benchmark::State& state) {
   SynthOptions s;
   s.seed = 3;
-  // The full run is docs/calibration.md's 20 s case (`pliant synth --seed 3 --element-size
+  // The full run is the 20 s case of docs/calibration.md (`pliant synth --seed 3 --element-size
   // 0.0066 --distance 0.28 --frames 4`): 5433 tetrahedra, ~52,000 points per cloud.
   s.element_size = Full() ? 0.0066 : 0.012;
   s.camera_distance = 0.28;

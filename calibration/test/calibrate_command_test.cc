@@ -43,7 +43,7 @@ const std::filesystem::path& SmallRecording() {
     s.forces = {0.0, 0.3};
     s.seed = 5;
     // One folder per process: ctest runs each test of this file as its own process, two at a
-    // time, and a shared folder was removed by one while the other read it.
+    // time, and a shared folder could be removed by one while the other reads it.
     const auto d = kTmp / ("small-" + std::to_string(::getpid()));
     std::filesystem::remove_all(d);
     WriteSyntheticRecording(MakeSyntheticRecording(s), d);

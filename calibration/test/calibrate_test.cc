@@ -104,9 +104,9 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   o.refine_alignment = AlignmentRefinementMode::kUnobserved;
   const CalibrationResult r = Calibrate(rec, o);
   ASSERT_EQ(r.parameters.size(), 2u);
-  // Measured: E +0.05 %, nu +0.003, rms 7 um; what remains is the ICP's alignment (checked
-  // below to 0.2 mm / 0.1 degree), not the metric (with PCA cloud normals and interpolated
-  // model normals it was 0.2 mm rms and nu within 0.012).
+  // The fit ends within E +0.05 %, nu +0.003, rms 7 um of the truth; what remains is the
+  // ICP's alignment (checked below to 0.2 mm / 0.1 degree), not the metric, which vanishes at
+  // the true surface (residuals.h).
   EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 2e-3);
   EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.006);
   // The misregistration was undone: T ~ M^-1.

@@ -154,8 +154,8 @@ TEST(AlignRigid, RecoversThreeMillimetresThreeDegreesOnNoisyData) {
     const IcpResult r = AlignRigid(cloud, target);
     EXPECT_TRUE(r.converged);
     const Eigen::Isometry3d E = r.transform * X;  // identity if recovered
-    // The brief's target is 0.1 deg; measured 0.021-0.103 deg over these seeds (see
-    // docs/recordings.md), so the assertion leaves a margin of 0.05 deg for other platforms.
+    // The aim is 0.1 deg; these seeds give 0.021-0.103 deg (docs/recordings.md), so the
+    // assertion leaves a margin of 0.05 deg for other platforms.
     const Vec3 c = 0.5 * (kBoxLo + kBoxHi);
     std::printf("seed %u: residual %.4f deg, %.4f mm at the box centre, rms %.3f mm, %d iterations\n",
                 seed, AngleDeg(E.linear()), 1e3 * (E * c - c).norm(), 1e3 * r.rms, r.iterations);

@@ -1,4 +1,4 @@
-// Issue 3, "Large rotation": a cantilever deflected to large rotation by Pliant's quasi-static
+// Large rotation: a cantilever deflected to large rotation by Pliant's quasi-static
 // Newton solver (TetrahedronFem, corotational), compared with CalculiX 2.20 with geometric
 // nonlinearity (NLGEOM) on the same geometry. Tolerances are justified in docs/meshes.md.
 //

@@ -48,8 +48,8 @@ namespace {
 
 const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
-// The by-value code the QP loop used before it kept its problem and result as members
-// (inverse_qp.cc at 39df5de), verbatim: the reference the in-place pipeline must match bitwise.
+// A by-value pipeline that builds a new problem and result per tick: the reference the
+// in-place pipeline must match bitwise.
 QpProblem FormerBuildInverseQp(const InverseQpInput& in) {
   const ComplianceBlocks& b = *in.blocks;
   const Eigen::Index na = b.w_aa.rows();

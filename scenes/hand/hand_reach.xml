@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- The S5FH reaching three fingertip targets with thumb, index and middle (issue 5), by the
+<!-- The S5FH reaching three fingertip targets with thumb, index and middle, by the
      paper's transpose CLIK at 1 kHz inside 100 Hz scene steps. The per-step errors go to
      hand_reach_errors.csv. The targets are the tips at motors
      (0.6 0.9 0.5 0.45 0.5 0.45 0 0 0.2) rad, rounded to 0.1 mm; ring and pinky hold. -->

@@ -233,8 +233,8 @@ struct Renderer::Impl {
   GLuint color_fbo = 0, color_rb = 0, color_depth = 0;    // single-sample / resolve target
   GLuint geo_fbo = 0, geo_depth_rb = 0, geo_zbuffer = 0;  // depth + IDs
   // Read-back scratch of the depth/ID pass, kept between renders: a fresh 640x480 buffer per
-  // render costs ~600 page faults (glibc returns such blocks to the kernel on free), which
-  // was 3/4 of a calibration's visibility time.
+  // render costs ~600 page faults (glibc returns such blocks to the kernel on free), about
+  // 3/4 of a calibration's visibility time.
   std::vector<float> depth_id;
   std::vector<std::uint32_t> ids;
   std::vector<int> incident_start, incident, incident_fill;
