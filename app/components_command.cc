@@ -89,7 +89,8 @@ std::string Escape(std::string s) {
 
 int Components(const ComponentsOptions& o) {
   LoadAllPlugins();
-  for (const std::string& p : o.plugins) core::LoadPlugin(p, {"--plugin"});
+  // The user named these on the command line: a file path is theirs to give.
+  for (const std::string& p : o.plugins) core::LoadPlugin(p, {"--plugin"}, {.trusted = true});
   auto& registry = core::ComponentRegistry::Global();
   std::vector<const core::ComponentInfo*> infos;
   if (!o.name.empty()) {

@@ -6,11 +6,19 @@
 
 #include "commands.h"
 #include "pliant/core/error.h"
+#include "pliant/core/plugin.h"
 
 int main(int argc, char** argv) {
   using namespace pliant::app;
   CLI::App app{"Pliant: FEM simulation and control of soft objects with robot hands"};
   app.require_subcommand(1);
+  // Scenes name plugins by name only; this lets them name a library file (plugin.h: trust).
+  bool allow_plugin_paths = false;
+  auto add_allow_plugin_path = [&](CLI::App* cmd) {
+    cmd->add_flag("--allow-plugin-path", allow_plugin_paths,
+                  "Let the scene's <RequiredPlugin> name a library file by path (runs its code; "
+                  "only for scenes you trust); also PLIANT_ALLOW_PLUGIN_PATHS=1");
+  };
 
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Run a scene headless");
@@ -39,6 +47,7 @@ int main(int argc, char** argv) {
                       "Folder for --snapshot-every images (step_000100.png, ...)");
   run_cmd->add_option("--camera", run.camera, "Camera component to render from (path)");
   run_cmd->add_option("--size", run.size, "Image size WxH in pixels (default: the camera's)");
+  add_allow_plugin_path(run_cmd);
 
   CompareOptions compare;
   auto* cmp_cmd = app.add_subcommand("compare-state", "Compare two state dumps");
@@ -56,6 +65,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   render_cmd->add_option("--camera", render.camera, "Camera component to render from (path)");
   render_cmd->add_option("--size", render.size, "Image size WxH in pixels");
+  add_allow_plugin_path(render_cmd);
 
   ComponentsOptions components;
   auto* comp_cmd = app.add_subcommand(
@@ -68,6 +78,7 @@ int main(int argc, char** argv) {
   std::vector<Subcommand> more;
 #ifdef PLIANT_APP_HAS_CALIBRATE
   more.push_back(AddCalibrateCommand(app));
+  add_allow_plugin_path(more.back().cmd);  // --scene is a template scene
 #endif
 #ifdef PLIANT_APP_HAS_SYNTH
   more.push_back(AddSynthCommand(app));
@@ -83,6 +94,7 @@ int main(int argc, char** argv) {
     std::cerr << "pliant: error: " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (allow_plugin_paths) pliant::core::AllowPluginPaths(true);
   try {
     if (run_cmd->parsed()) return Run(run);
     if (cmp_cmd->parsed()) return CompareState(compare);

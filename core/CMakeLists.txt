@@ -10,7 +10,7 @@ endif()
 
 if(BUILD_TESTING)
   # Test plugins (not named libpliant_*, so `pliant components` does not pick them up).
-  foreach(p good bad_api no_entry)
+  foreach(p good bad_api no_entry marker)
     add_library(testplugin_${p} MODULE test/plugins/${p}.cc)
     target_link_libraries(testplugin_${p} PRIVATE pliant::core)
     set_target_properties(testplugin_${p} PROPERTIES PREFIX "lib"

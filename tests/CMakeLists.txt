@@ -1,7 +1,7 @@
 # Scene-level, runner, regression and packaging tests.
 pliant_add_test(NAME runner_test SOURCES runner_test.cc LIBS pliant::core nlohmann_json::nlohmann_json
   LABELS scene)
-add_dependencies(runner_test pliant pliant_example testplugin_good)
+add_dependencies(runner_test pliant pliant_example testplugin_good testplugin_marker)
 if(TARGET pliant_render)
   add_dependencies(runner_test pliant_render)  # --snapshot loads it
 endif()

@@ -17,10 +17,12 @@ struct Result {
   std::string output;  // stdout and stderr
 };
 
-// Runs pliant with `args`; the output holds stdout, and stderr too unless `stdout_only`.
-Result Pliant(const std::string& args, bool stdout_only = false) {
-  const std::string command = "PLIANT_PLUGIN_PATH=" PLIANT_TEST_PLUGIN_DIR " " PLIANT_EXECUTABLE
-                              " " + args + (stdout_only ? " 2>/dev/null" : " 2>&1");
+// Runs pliant with `args`; the output holds stdout, and stderr too unless `stdout_only`. `env`
+// is prefixed to the command (e.g. "VAR=value ").
+Result Pliant(const std::string& args, bool stdout_only = false, const std::string& env = "") {
+  const std::string command = env + "PLIANT_PLUGIN_PATH=" PLIANT_TEST_PLUGIN_DIR " "
+                              PLIANT_EXECUTABLE " " + args +
+                              (stdout_only ? " 2>/dev/null" : " 2>&1");
   Result r;
   FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) return r;
@@ -123,6 +125,55 @@ TEST_F(RunnerTest, BadFlagsExitWithTwo) {
   EXPECT_NE(size.output.find("--size: error: '640by480' is not WxH"), std::string::npos)
       << size.output;
   EXPECT_EQ(Pliant("run " + Path("osc.xml") + " --snapshot-every 5").code, 2);
+}
+
+// A scene that names its plugin by file path; the marker plugin's constructor writes the file
+// PLIANT_TEST_PLUGIN_MARKER names when its library is opened.
+TEST_F(RunnerTest, AScenePluginPathRunsNoCodeUnlessAllowed) {
+  const std::string library = PLIANT_TEST_PLUGIN_DIR "/libtestplugin_marker.so";
+  Write("lab.xml", "<Node dt='0.01'>\n  <RequiredPlugin name='" + library +
+                       "'/>\n  <MarkerThing name='m'/>\n</Node>\n");
+  const std::string marker = Path("constructor-ran");
+  const std::string env = "PLIANT_TEST_PLUGIN_MARKER=" + marker + " ";
+  const Result refused = Pliant("run " + Path("lab.xml") + " --steps 1", false, env);
+  EXPECT_EQ(refused.code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("lab.xml:2: error: RequiredPlugin: name = '" + library +
+                                "' is a file path; a scene names a plugin by its name"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_NE(refused.output.find("Write name='testplugin_marker' and add " PLIANT_TEST_PLUGIN_DIR
+                                " to PLIANT_PLUGIN_PATH, or, if you trust this scene, allow "
+                                "plugin paths with --allow-plugin-path or "
+                                "PLIANT_ALLOW_PLUGIN_PATHS=1"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_FALSE(fs::exists(marker)) << "the library's constructor ran";
+  // render loads scenes too, and refuses the same way.
+  ASSERT_EQ(Pliant("run " + Path("osc.xml") + " --steps 1 -q --dump-state " + Path("s.json")).code,
+            0);
+  const Result render = Pliant("render " + Path("s.json") + " --scene " + Path("lab.xml") +
+                                   " -o " + Path("r.png"),
+                               false, env);
+  EXPECT_EQ(render.code, 2) << render.output;
+  EXPECT_NE(render.output.find("lab.xml:2: error: RequiredPlugin: name = '"), std::string::npos)
+      << render.output;
+  EXPECT_FALSE(fs::exists(marker));
+
+  const Result flag = Pliant("run " + Path("lab.xml") + " --steps 1 --allow-plugin-path", false, env);
+  EXPECT_EQ(flag.code, 0) << flag.output;
+  EXPECT_TRUE(fs::exists(marker));
+  fs::remove(marker);
+  const Result variable = Pliant("run " + Path("lab.xml") + " --steps 1", false,
+                                 env + "PLIANT_ALLOW_PLUGIN_PATHS=1 ");
+  EXPECT_EQ(variable.code, 0) << variable.output;
+  EXPECT_TRUE(fs::exists(marker));
+  fs::remove(marker);
+  // By name, from the search path, it needs no permission.
+  Write("named.xml", "<Node dt='0.01'>\n  <RequiredPlugin name='testplugin_marker'/>\n"
+                     "  <MarkerThing name='m'/>\n</Node>\n");
+  const Result named = Pliant("run " + Path("named.xml") + " --steps 1", false, env);
+  EXPECT_EQ(named.code, 0) << named.output;
+  EXPECT_TRUE(fs::exists(marker));
 }
 
 TEST_F(RunnerTest, SimulationFailureExitsWithThreeAndNamesTheComponent) {

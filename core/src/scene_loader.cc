@@ -171,12 +171,15 @@ class SceneLoader {
       const char* name = e.Attribute("name");
       PLIANT_CHECK_INPUT(name != nullptr && *name != '\0', here,
                          "<RequiredPlugin> needs a name attribute");
-      const LoadedPlugin& plugin = LoadPlugin(name, here);
+      const LoadedPlugin& plugin = LoadPlugin(name, here, {.base_dir = dir.string()});
+      // A plugin loaded by path (where allowed) is called by the name it reports.
+      const std::string component_name = IsPluginPath(name) ? plugin.name : name;
       // Several <RequiredPlugin> of the same plugin in a node (e.g. from includes) are harmless.
-      if (node.FindComponent(name) != nullptr) return;
+      if (node.FindComponent(component_name) != nullptr) return;
       auto component = ComponentRegistry::Global().Create("RequiredPlugin");
       component->set_location(here);
-      component->SetAttribute("name", name, here);
+      component->SetAttribute("name", component_name, here);
+
       auto* rp = static_cast<RequiredPlugin*>(AddComponent(node, std::move(component), here));
       ReadAttributes(e, *rp, file, /*skip_name=*/true);
       rp->pluginVersion.set(plugin.version);

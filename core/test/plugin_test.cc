@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "pliant/core/plugin.h"
 #include "pliant/core/scene.h"
@@ -63,6 +65,125 @@ TEST_F(PluginTest, NotFoundListsWhereItLooked) {
   EXPECT_EQ(e.rfind("p.xml:4: error: plugin 'nosuchplugin' not found; looked for:\n"
                     "  /nonexistent/libpliant_nosuchplugin.so\n", 0), 0u) << e;
   EXPECT_NE(e.find("(set PLIANT_PLUGIN_PATH to add folders)"), std::string::npos);
+}
+
+// The marker plugin's constructor writes this file when its library is opened.
+class PluginPathTest : public PluginTest {
+ protected:
+  void SetUp() override {
+    PluginTest::SetUp();
+    unsetenv("PLIANT_ALLOW_PLUGIN_PATHS");
+    AllowPluginPaths(false);
+    marker_ = std::filesystem::path(::testing::TempDir()) /
+              ("pliant_marker_" +
+               std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    std::filesystem::remove(marker_);
+    setenv("PLIANT_TEST_PLUGIN_MARKER", marker_.c_str(), 1);
+  }
+  void TearDown() override {
+    AllowPluginPaths(false);
+    unsetenv("PLIANT_ALLOW_PLUGIN_PATHS");
+    std::filesystem::remove(marker_);
+  }
+  bool ConstructorRan() const { return std::filesystem::exists(marker_); }
+  // A library's constructors run once per process: when the whole test program runs in one
+  // process, a test after the first load cannot see them run (ctest runs each test alone).
+  static bool MarkerLoaded() {
+    for (const LoadedPlugin& p : LoadedPlugins())
+      if (p.name == "testplugin_marker") return true;
+    return false;
+  }
+  static std::string SceneError(const std::string& xml, const std::string& base_dir = "") {
+    try {
+      Scene::LoadString(xml, "lab.xml", base_dir);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "(no error)";
+  }
+  std::filesystem::path marker_;
+};
+
+const std::string kMarkerFile = PLIANT_TEST_PLUGIN_DIR "/libtestplugin_marker.so";
+
+TEST_F(PluginPathTest, AScenePathIsRefusedBeforeTheLibraryIsOpened) {
+  const std::string e =
+      SceneError("<Node>\n  <RequiredPlugin name='" + kMarkerFile + "'/>\n</Node>\n");
+  EXPECT_EQ(e.rfind("lab.xml:2: error: RequiredPlugin: name = '" + kMarkerFile +
+                        "' is a file path; a scene names a plugin by its name, found on the "
+                        "plugin search path, because loading a library runs its code. Write "
+                        "name='testplugin_marker' and add " PLIANT_TEST_PLUGIN_DIR
+                        " to PLIANT_PLUGIN_PATH, or, if you trust this scene, allow plugin paths "
+                        "with --allow-plugin-path or PLIANT_ALLOW_PLUGIN_PATHS=1",
+                    0),
+            0u)
+      << e;
+  EXPECT_FALSE(ConstructorRan());
+  // Every form of path: relative, with an extension, a bare file name, a Windows separator.
+  for (const char* name : {"./libtestplugin_marker.so", "libtestplugin_marker.so",
+                           "../test-plugins/libtestplugin_marker", "plugins\\marker"}) {
+    const std::string refused = SceneError(
+        std::string("<Node><RequiredPlugin name='") + name + "'/></Node>", PLIANT_TEST_PLUGIN_DIR);
+    EXPECT_NE(refused.find("is a file path"), std::string::npos) << name << ": " << refused;
+    EXPECT_NE(refused.find("--allow-plugin-path or PLIANT_ALLOW_PLUGIN_PATHS=1"),
+              std::string::npos)
+        << refused;
+  }
+  EXPECT_FALSE(ConstructorRan());
+  // The environment variable must be exactly 1.
+  setenv("PLIANT_ALLOW_PLUGIN_PATHS", "yes", 1);
+  EXPECT_NE(SceneError("<Node><RequiredPlugin name='" + kMarkerFile + "'/></Node>")
+                .find("is a file path"),
+            std::string::npos);
+  EXPECT_FALSE(ConstructorRan());
+}
+
+TEST_F(PluginPathTest, APathLoadsWhenTheUserAllowsIt) {
+  AllowPluginPaths(true);
+  const bool fresh = !MarkerLoaded();
+  auto scene = Scene::LoadString(
+      "<Node><RequiredPlugin name='" + kMarkerFile + "'/><MarkerThing name='m'/></Node>");
+  EXPECT_TRUE(ConstructorRan() || !fresh);
+  // The component is called by the plugin's own name, not by the path.
+  EXPECT_EQ(scene->FindField("testplugin_marker.pluginVersion")->ValueString(), "0.1.0");
+  EXPECT_NE(scene->FindField("testplugin_marker.pluginPath")->ValueString().find(
+                "libtestplugin_marker.so"),
+            std::string::npos);
+}
+
+TEST_F(PluginPathTest, TheEnvironmentVariableAllowsPaths) {
+  setenv("PLIANT_ALLOW_PLUGIN_PATHS", "1", 1);
+  EXPECT_TRUE(PluginPathsAllowed());
+  const bool fresh = !MarkerLoaded();
+  Scene::LoadString("<Node><RequiredPlugin name='" + kMarkerFile + "'/></Node>");
+  EXPECT_TRUE(ConstructorRan() || !fresh);
+}
+
+TEST_F(PluginPathTest, AnAllowedRelativePathIsRelativeToTheScene) {
+  AllowPluginPaths(true);
+  auto scene = Scene::LoadString("<Node><RequiredPlugin name='./libtestplugin_good.so'/></Node>",
+                                 "lab.xml", PLIANT_TEST_PLUGIN_DIR);
+  EXPECT_EQ(scene->FindField("testplugin_good.pluginVersion")->ValueString(), "2.3.4");
+  const std::string missing =
+      SceneError("<Node><RequiredPlugin name='./libtestplugin_good.so'/></Node>", "/nonexistent");
+  EXPECT_EQ(missing.rfind("lab.xml:1: error: plugin './libtestplugin_good.so' not found; looked "
+                          "for:\n  /nonexistent/./libtestplugin_good.so",
+                          0),
+            0u)
+      << missing;
+}
+
+TEST_F(PluginPathTest, APlainNameLoadsFromTheSearchPath) {
+  const bool fresh = !MarkerLoaded();
+  auto scene = Scene::LoadString("<Node><RequiredPlugin name='testplugin_marker'/></Node>");
+  EXPECT_TRUE(ConstructorRan() || !fresh);
+  EXPECT_EQ(scene->FindField("testplugin_marker.pluginVersion")->ValueString(), "0.1.0");
+}
+
+TEST_F(PluginPathTest, TheCommandLineIsTrusted) {
+  const bool fresh = !MarkerLoaded();
+  EXPECT_EQ(LoadPlugin(kMarkerFile, {"--plugin"}, {.trusted = true}).name, "testplugin_marker");
+  EXPECT_TRUE(ConstructorRan() || !fresh);
 }
 
 TEST_F(PluginTest, SearchPathOrder) {

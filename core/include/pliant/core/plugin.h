@@ -9,6 +9,12 @@
 // prefix. It calls `pliant_plugin_info()`, refuses a plugin built against another plugin API
 // version (naming both), and only then lets it register its components. Loading a plugin twice
 // is harmless.
+//
+// Trust: loading a library runs its code (its constructors run inside dlopen, before any
+// check). A scene therefore names plugins only by name, resolved in the search path above, which
+// the user controls; a file path (anything with '/', '\\' or '.') is refused unless the user
+// allowed paths: AllowPluginPaths(true) (the `--allow-plugin-path` flag of the commands that load
+// scenes) or the environment variable PLIANT_ALLOW_PLUGIN_PATHS=1.
 #pragma once
 
 #include <cstdint>
@@ -53,9 +59,26 @@ struct LoadedPlugin {
   std::string path;  ///< the file it was loaded from
 };
 
-/// Loads a plugin by name (or by path to a .so). Throws InputError at `location` when it is not
-/// found (listing where it looked), has no entry point, or has another API version.
-const LoadedPlugin& LoadPlugin(const std::string& name, const SourceLocation& location = {});
+struct PluginLoadOptions {
+  /// The name comes from the user (a command-line flag), not from a scene: a file path is
+  /// accepted whatever PluginPathsAllowed() says.
+  bool trusted = false;
+  /// A relative file path is taken relative to this folder (the scene's); empty: the current one.
+  std::string base_dir;
+};
+
+/// Loads a plugin by name, or by file path when paths are allowed (see above). Throws InputError
+/// at `location` when the name is a path and paths are not allowed (naming the flag and the
+/// variable that allow them), when it is not found (listing where it looked), has no entry
+/// point, or has another API version. A refused path is never opened.
+const LoadedPlugin& LoadPlugin(const std::string& name, const SourceLocation& location = {},
+                               const PluginLoadOptions& options = {});
+/// True if `name` is a file path rather than a plugin name: it contains '/', '\\' or '.'.
+bool IsPluginPath(const std::string& name);
+/// Lets (or stops) scenes name plugins by file path, for this process.
+void AllowPluginPaths(bool allow);
+/// AllowPluginPaths(true) was called, or PLIANT_ALLOW_PLUGIN_PATHS is "1".
+bool PluginPathsAllowed();
 /// The folders searched, in order.
 std::vector<std::string> PluginSearchPath();
 /// Every plugin loaded so far.
