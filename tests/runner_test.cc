@@ -176,6 +176,18 @@ TEST_F(RunnerTest, AScenePluginPathRunsNoCodeUnlessAllowed) {
   EXPECT_TRUE(fs::exists(marker));
 }
 
+TEST_F(RunnerTest, AnUnclosedSceneNamesTheElementLeftOpen) {
+  Write("open.xml", "<Node dt='0.01'>\n  <RequiredPlugin name='example'/>\n"
+                    "  <Node name='child'>\n");
+  const Result r = Pliant("run " + Path("open.xml") + " --steps 1");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("open.xml:3: error: XML syntax error: <Node> opened at line 3, column 3 "
+                          "is never closed (nor is <Node> opened at line 1, column 1): the file "
+                          "ends at line 4"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST_F(RunnerTest, SimulationFailureExitsWithThreeAndNamesTheComponent) {
   Write("fail.xml", "<Node>\n<RequiredPlugin name='testplugin_good'/>\n"
                     "<FailingSolver name='newton' failAtStep='4'/>\n</Node>\n");

@@ -9,6 +9,7 @@
 #include "pliant/core/plugin.h"
 #include "pliant/core/registry.h"
 #include "pliant/core/scene.h"
+#include "pliant/core/xml_syntax.h"
 
 namespace pliant::core {
 
@@ -40,18 +41,22 @@ class SceneLoader {
                     Node* parent, const tinyxml2::XMLElement* include_element,
                     const std::string& including_file, int depth) {
     tinyxml2::XMLDocument doc;
-    if (doc.Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS) {
-      // ErrorStr() is "Error=NAME ErrorID=.. Line number=N[: detail]": keep NAME and detail.
-      const std::string full = doc.ErrorStr() ? doc.ErrorStr() : "";
-      std::string detail;
-      if (auto colon = full.find(": ", full.find("Line number=")); colon != std::string::npos) {
-        detail = full.substr(colon);
-      }
-      throw InputError({file, std::max(1, doc.ErrorLineNum())},
-                       StrCat("XML syntax error: ", doc.ErrorName(), detail));
+    // tinyxml2 stops at a NUL byte: text after it would be ignored without a word.
+    if (doc.Parse(text.data(), text.size()) != tinyxml2::XML_SUCCESS ||
+        text.find('\0') != std::string::npos) {
+      throw XmlSyntaxError(file, text, doc.ErrorName(), doc.ErrorLineNum(),
+                           doc.ErrorStr() ? doc.ErrorStr() : "");
     }
+    CheckCloseTags(file, text);
     const tinyxml2::XMLElement* root = doc.RootElement();
     PLIANT_CHECK_INPUT(root != nullptr, (SourceLocation{file, 1}), "no root element");
+    // tinyxml2 accepts elements after the root; they would be ignored without a word.
+    if (const tinyxml2::XMLElement* extra = root->NextSiblingElement()) {
+      throw InputError({file, extra->GetLineNum()},
+                       StrCat("<", extra->Name(), "> after the root element <", root->Name(),
+                              "> (closed at or before this line): a scene has one root <Node>; "
+                              "put the rest inside it"));
+    }
     PLIANT_CHECK_INPUT(std::string_view(root->Name()) == "Node",
                        (SourceLocation{file, root->GetLineNum()}), "the root element is <",
                        root->Name(), ">, expected <Node>");
@@ -179,7 +184,6 @@ class SceneLoader {
       auto component = ComponentRegistry::Global().Create("RequiredPlugin");
       component->set_location(here);
       component->SetAttribute("name", component_name, here);
-
       auto* rp = static_cast<RequiredPlugin*>(AddComponent(node, std::move(component), here));
       ReadAttributes(e, *rp, file, /*skip_name=*/true);
       rp->pluginVersion.set(plugin.version);

@@ -161,11 +161,80 @@ TEST_F(SceneLoaderTest, DuplicateNamesAndMalformedXml) {
             "scene.xml:2: error: Node '/': two objects are named 'x' (names must be unique in a "
             "node)");
   EXPECT_EQ(ErrorOfString("<Node>\n<FailAt name='x'>\n</Node>"),
-            "scene.xml:2: error: XML syntax error: XML_ERROR_MISMATCHED_ELEMENT: XMLElement "
-            "name=FailAt");
+            "scene.xml:2: error: XML syntax error: <FailAt> opened at line 2, column 1 is closed "
+            "by </Node> at line 3, column 1 (tinyxml2: Error=XML_ERROR_MISMATCHED_ELEMENT "
+            "ErrorID=14 (0xe) Line number=2: XMLElement name=FailAt)");
   EXPECT_EQ(ErrorOfString("<Scene/>"),
             "scene.xml:1: error: the root element is <Scene>, expected <Node>");
-  EXPECT_EQ(ErrorOfString(""), "scene.xml:1: error: XML syntax error: XML_ERROR_EMPTY_DOCUMENT");
+  EXPECT_EQ(ErrorOfString(""),
+            "scene.xml:1: error: XML syntax error: the file has no element (empty or only blanks "
+            "and comments) (tinyxml2: Error=XML_ERROR_EMPTY_DOCUMENT ErrorID=13 (0xd) Line "
+            "number=0)");
+}
+
+TEST_F(SceneLoaderTest, AnUnclosedElementIsNamedWithTheLineItWasOpenedAt) {
+  Write("open.xml", "<Node dt='0.01'>\n  <FailAt name='x'/>\n");
+  EXPECT_EQ(ErrorOfFile("open.xml"),
+            "open.xml:1: error: XML syntax error: <Node> opened at line 1, column 1 is never "
+            "closed: the file ends at line 3 (close it with </Node> or write it <Node .../>) "
+            "(tinyxml2: Error=XML_ERROR_PARSING ErrorID=15 (0xf) Line number=1)");
+  // Nested: the innermost element left open, then the ones around it.
+  EXPECT_EQ(ErrorOfString("<Node>\n  <Node name='a'>\n    <FailAt name='x'/>\n"),
+            "scene.xml:2: error: XML syntax error: <Node> opened at line 2, column 3 is never "
+            "closed (nor is <Node> opened at line 1, column 1): the file ends at line 4 (close "
+            "it with </Node> or write it <Node .../>) (tinyxml2: Error=XML_ERROR_PARSING "
+            "ErrorID=15 (0xf) Line number=2)");
+  // Comments, quoted '>' and self-closing elements do not count as open tags.
+  EXPECT_EQ(ErrorOfString("<Node>\n<!-- <Node> -->\n<FailAt name='a>b'/>\n<Node name='c'>\n"),
+            "scene.xml:4: error: XML syntax error: <Node> opened at line 4, column 1 is never "
+            "closed (nor is <Node> opened at line 1, column 1): the file ends at line 5 (close "
+            "it with </Node> or write it <Node .../>) (tinyxml2: Error=XML_ERROR_PARSING "
+            "ErrorID=15 (0xf) Line number=4)");
+}
+
+TEST_F(SceneLoaderTest, MalformedXmlSaysWhereAndWhat) {
+  EXPECT_EQ(ErrorOfString("<Node>\n  <Node name='a'>\n  </Nod>\n</Node>\n"),
+            "scene.xml:2: error: XML syntax error: <Node> opened at line 2, column 3 is closed "
+            "by </Nod> at line 3, column 3 (tinyxml2: Error=XML_ERROR_MISMATCHED_ELEMENT "
+            "ErrorID=14 (0xe) Line number=2: XMLElement name=Node)");
+  EXPECT_EQ(ErrorOfString("<Node>\n  <FailAt name='x/>\n</Node>\n"),
+            "scene.xml:2: error: XML syntax error: malformed attribute (write name=\"value\" or "
+            "name='value', each name once) (tinyxml2: Error=XML_ERROR_PARSING_ATTRIBUTE "
+            "ErrorID=7 (0x7) Line number=2: XMLElement name=FailAt)");
+  EXPECT_EQ(ErrorOfString("<Node>\n\n  <FailAt name=x/>\n</Node>\n"),
+            "scene.xml:3: error: XML syntax error: malformed attribute (write name=\"value\" or "
+            "name='value', each name once) (tinyxml2: Error=XML_ERROR_PARSING_ATTRIBUTE "
+            "ErrorID=7 (0x7) Line number=3: XMLElement name=FailAt)");
+  EXPECT_EQ(ErrorOfString("<Node>\n<!-- no end\n</Node>\n"),
+            "scene.xml:2: error: XML syntax error: unterminated comment (<!-- without -->) "
+            "(tinyxml2: Error=XML_ERROR_PARSING_COMMENT ErrorID=10 (0xa) Line number=2)");
+  // tinyxml2 takes this file without a word; the loader does not.
+  EXPECT_EQ(ErrorOfString("<Node/>\n</Node>\n"),
+            "scene.xml:2: error: XML syntax error: </Node> at line 2, column 1 closes no open "
+            "element");
+  EXPECT_EQ(ErrorOfString("<Node/>\n<Node name='b'/>\n"),
+            "scene.xml:2: error: <Node> after the root element <Node> (closed at or before this "
+            "line): a scene has one root <Node>; put the rest inside it");
+  Write("blank.xml", "  \n\n");
+  EXPECT_EQ(ErrorOfFile("blank.xml"),
+            "blank.xml:1: error: XML syntax error: the file has no element (empty or only blanks "
+            "and comments) (tinyxml2: Error=XML_ERROR_EMPTY_DOCUMENT ErrorID=13 (0xd) Line "
+            "number=0)");
+}
+
+TEST_F(SceneLoaderTest, ABinaryFileIsNotText) {
+  // A PNG header: 0x89 'PNG' CR LF 0x1a LF, then binary data with NUL bytes.
+  std::ofstream(dir_ / "picture.xml", std::ios::binary)
+      << std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16);
+  EXPECT_EQ(ErrorOfFile("picture.xml"),
+            "picture.xml:2: error: XML syntax error: control byte 0x1a at line 2, column 1: this "
+            "is not a text file (is it the XML file you meant?) (tinyxml2: "
+            "Error=XML_ERROR_PARSING_TEXT ErrorID=8 (0x8) Line number=1)");
+  EXPECT_EQ(ErrorOfString(std::string("<Node>\0</Node>", 14)).rfind(
+                "scene.xml:1: error: XML syntax error: control byte 0x00 at line 1, column 7: "
+                "this is not a text file",
+                0),
+            0u);
 }
 
 TEST_F(SceneLoaderTest, IncludeIsRelativeToTheIncludingFile) {
