@@ -1,4 +1,5 @@
-add_executable(pliant main.cc run_command.cc components_command.cc render_command.cc)
+add_executable(pliant main.cc run_command.cc components_command.cc render_command.cc
+  number_option.cc)
 target_compile_features(pliant PRIVATE cxx_std_20)
 target_link_libraries(pliant PRIVATE pliant::core CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The calibration commands link the calibration library itself (they are programs, not scenes).

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "number_option.h"
 #include "pliant/calibration/calibrate.h"
 #include "pliant/calibration/recording.h"
 #include "pliant/core/error.h"
@@ -49,22 +50,7 @@ struct CalibrateArgs {
 
 int RunCalibrate(const CalibrateArgs& a) {
   using core::SourceLocation;
-  PLIANT_CHECK_INPUT(a.alpha >= 0 && std::isfinite(a.alpha), SourceLocation{"--alpha"},
-                     "alpha = ", a.alpha, " must be a finite number >= 0");
-  PLIANT_CHECK_INPUT(a.starts >= 1 && a.starts <= 50, SourceLocation{"--starts"}, "starts = ",
-                     a.starts, " must be in [1, 50]");
-  PLIANT_CHECK_INPUT(a.max_evaluations >= 3, SourceLocation{"--max-evals"}, "max-evals = ",
-                     a.max_evaluations, " must be >= 3");
-  PLIANT_CHECK_INPUT(a.xtol > 0 && a.xtol < 1, SourceLocation{"--xtol"}, "xtol = ", a.xtol,
-                     " must be in (0, 1) (unit-cube units)");
-  PLIANT_CHECK_INPUT(a.ftol >= 0 && a.ftol < 1, SourceLocation{"--ftol"}, "ftol = ", a.ftol,
-                     " must be in [0, 1)");
-  PLIANT_CHECK_INPUT(a.merge_radius >= 0 && a.merge_radius < 1, SourceLocation{"--merge-radius"},
-                     "merge-radius = ", a.merge_radius, " must be in [0, 1)");
-  PLIANT_CHECK_INPUT(a.basin_radius >= 0 && a.basin_radius < 1, SourceLocation{"--basin-radius"},
-                     "basin-radius = ", a.basin_radius, " must be in [0, 1)");
-  PLIANT_CHECK_INPUT(a.voxel >= 0 && std::isfinite(a.voxel), SourceLocation{"--voxel"},
-                     "voxel = ", a.voxel, " must be >= 0 (m)");
+  // The numbers' ranges are checked as the flags are parsed (AddCalibrateCommand).
   calibration::CalibrationOptions o;
   for (const std::string& f : a.fit)
     o.fit.push_back(calibration::ParseFitParameter(f, SourceLocation{"--fit"}));
@@ -104,11 +90,7 @@ int RunCalibrate(const CalibrateArgs& a) {
                            core::StrCat("'", a.refine_alignment,
                                         "' is not none, unobserved or all"));
   }
-  PLIANT_CHECK_INPUT(a.refine >= 1 && a.refine <= 16, SourceLocation{"--refine"}, "refine = ",
-                     a.refine, " must be in [1, 16]");
   o.refine = a.refine;
-  PLIANT_CHECK_INPUT(a.threads >= 0 && a.threads <= 256, SourceLocation{"--threads"},
-                     "threads = ", a.threads, " must be in [0, 256] (0: one per core)");
   o.threads = a.threads;
   o.point_to_plane = !a.point_to_point;
   const bool tty = isatty(STDERR_FILENO);
@@ -125,11 +107,6 @@ int RunCalibrate(const CalibrateArgs& a) {
       std::fflush(stderr);
     };
   }
-  PLIANT_CHECK_INPUT(a.subdivide >= 0 && a.subdivide <= 2, SourceLocation{"--subdivide"},
-                     "subdivide = ", a.subdivide, " must be 0, 1 or 2");
-  PLIANT_CHECK_INPUT(a.element_order == 1 || a.element_order == 2,
-                     SourceLocation{"--element-order"}, "element-order = ", a.element_order,
-                     " must be 1 (linear tetrahedra) or 2 (quadratic)");
   calibration::Recording rec = calibration::LoadRecording(a.recording);
   const std::filesystem::path out =
       a.out.empty() ? std::filesystem::path("calibration-" +
@@ -215,46 +192,57 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
                   "Fix another template field, path.field=value (repeatable), e.g. "
                   "object/spread.radius=0 for a point load");
   cmd->add_option("--out", args->out, "Output directory (default: calibration-<recording>)");
-  cmd->add_option("--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)")
+  AddNumberOption(cmd, "--alpha", args->alpha, "Weight of the cloud-to-model term of eq. (4)",
+                  AtLeast(0))
       ->capture_default_str();
-  cmd->add_option("--starts", args->starts, "Starting simplexes");
-  cmd->add_option("--max-evals", args->max_evaluations, "Objective calls per start at most");
-  cmd->add_option("--xtol", args->xtol, "Stop when a step is below this (unit-cube units)")
+  AddNumberOption(cmd, "--starts", args->starts, "Starting simplexes", Between(1, 50));
+  AddNumberOption(cmd, "--max-evals", args->max_evaluations, "Objective calls per start at most",
+                  AtLeast(3));
+  AddNumberOption(cmd, "--xtol", args->xtol, "Stop when a step is below this (unit-cube units)",
+                  {.min = 0, .max = 1, .min_open = true, .max_open = true})
       ->capture_default_str();
-  cmd->add_option("--ftol", args->ftol, "Stop when e changes by less than this fraction")
+  AddNumberOption(cmd, "--ftol", args->ftol, "Stop when e changes by less than this fraction",
+                  Between(0, 1, /*max_open=*/true))
       ->capture_default_str();
-  cmd->add_option("--merge-radius", args->merge_radius,
+  AddNumberOption(cmd, "--merge-radius", args->merge_radius,
                   "Stop a start that comes this near (unit cube) an earlier start's end, no "
-                  "better (0 with --basin-radius 0: run every start to convergence)")
+                  "better (0 with --basin-radius 0: run every start to convergence)",
+                  Between(0, 1, /*max_open=*/true))
       ->capture_default_str();
-  cmd->add_option("--basin-radius", args->basin_radius,
+  AddNumberOption(cmd, "--basin-radius", args->basin_radius,
                   "Within this (unit cube) of an earlier start's end, no better, test for a "
                   "hill between the two (objective on the segment) and stop the start if "
-                  "there is none (0: no test)")
+                  "there is none (0: no test)",
+                  Between(0, 1, /*max_open=*/true))
       ->capture_default_str();
-  cmd->add_option("--voxel", args->voxel, "Voxel-grid downsampling of the clouds (m, 0: none)");
-  cmd->add_option("--refine", args->refine,
-                  "X_V: visible surface subdivided k times (1: the visible vertices, the paper)");
+  AddNumberOption(cmd, "--voxel", args->voxel,
+                  "Voxel-grid downsampling of the clouds (m, 0: none)", AtLeast(0));
+  AddNumberOption(cmd, "--refine", args->refine,
+                  "X_V: visible surface subdivided k times (1: the visible vertices, the paper)",
+                  Between(1, 16));
   cmd->add_flag("--point-to-point", args->point_to_point,
                 "Eq. (4) between point sets, as the paper (default: to surfaces: point to plane "
                 "along the model's facets, and cloud point to simulated surface)");
   cmd->add_flag("--no-align", args->no_align, "Trust the recording's registration (no ICP)");
-  cmd->add_option("--subdivide", args->subdivide,
+  AddNumberOption(cmd, "--subdivide", args->subdivide,
                   "Refine the recording's mesh N times (each tetrahedron into 8) before fitting: "
-                  "linear tetrahedra on a coarse mesh are too stiff");
-  cmd->add_option("--element-order", args->element_order,
+                  "linear tetrahedra on a coarse mesh are too stiff",
+                  Between(0, 2));
+  AddNumberOption(cmd, "--element-order", args->element_order,
                   "1: linear tetrahedra; 2: quadratic (10-node) ones on the same mesh, which do "
                   "not lock on a coarse mesh: a linear fit, then one quadratic start from its "
-                  "optimum (slower; see docs/calibration.md)")
+                  "optimum (slower; see docs/calibration.md)",
+                  Between(1, 2))
       ->capture_default_str();
   cmd->add_option("--refine-alignment", args->refine_alignment,
                   "After the first fit, refine the alignment on all frames and refit: "
                   "'unobserved' only along the motions the rest cloud leaves undetermined (a "
                   "cylinder's rotation about its axis), 'all' in every direction; both can "
                   "absorb model error; 'none' (default)");
-  cmd->add_option("--threads", args->threads,
+  AddNumberOption(cmd, "--threads", args->threads,
                   "Threads over the loaded frames (0: one per core); the result does not "
-                  "depend on it");
+                  "depend on it",
+                  Between(0, 256));
   cmd->add_flag("--no-pictures", args->no_pictures, "Do not render the per-frame pictures");
   cmd->add_flag("--quiet", args->quiet, "No progress and no summary");
   return {cmd, [args] { return RunCalibrate(*args); }};

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "number_option.h"
 #include "pliant/core/error.h"
 #include "pliant/core/plugin.h"
 
@@ -23,26 +24,22 @@ int main(int argc, char** argv) {
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Run a scene headless");
   run_cmd->add_option("scene", run.scene, "Scene XML file")->required();
-  auto* steps = run_cmd->add_option("--steps", run.steps, "Number of steps")
-                    ->check(CLI::NonNegativeNumber);
-  run_cmd->add_option("--until", run.until, "Run until this simulated time (s)")
-      ->check(CLI::NonNegativeNumber)
+  auto* steps = AddNumberOption(run_cmd, "--steps", run.steps, "Number of steps", AtLeast(0));
+  AddNumberOption(run_cmd, "--until", run.until, "Run until this simulated time (s)", AtLeast(0))
       ->excludes(steps);
-  run_cmd->add_option("--dt", run.dt, "Override the root time step (s)")
-      ->check(CLI::PositiveNumber);
+  AddNumberOption(run_cmd, "--dt", run.dt, "Override the root time step (s)", Above(0));
   run_cmd->add_option("--set", run.sets, "Set a field before init: path.field=value (repeatable)");
   run_cmd->add_flag("--realtime", run.realtime, "Pace steps to wall-clock time");
   run_cmd->add_flag("--timers", run.timers, "Print time per phase and per component at the end");
   run_cmd->add_option("--dump-state", run.dump_state,
                       "Write positions of every state container (.json or .csv)");
-  run_cmd->add_option("--dump-every", run.dump_every,
-                      "With --dump-state: a frame every K steps (and the last); 0: last only")
-      ->check(CLI::NonNegativeNumber);
+  AddNumberOption(run_cmd, "--dump-every", run.dump_every,
+                  "With --dump-state: a frame every K steps (and the last); 0: last only",
+                  AtLeast(0));
   run_cmd->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
   run_cmd->add_option("--snapshot", run.snapshot, "Render the last step to this PNG (render plugin)");
-  run_cmd->add_option("--snapshot-every", run.snapshot_every,
-                      "With --snapshot-dir: render every K steps")
-      ->check(CLI::PositiveNumber);
+  AddNumberOption(run_cmd, "--snapshot-every", run.snapshot_every,
+                  "With --snapshot-dir: render every K steps", Above(0));
   run_cmd->add_option("--snapshot-dir", run.snapshot_dir,
                       "Folder for --snapshot-every images (step_000100.png, ...)");
   run_cmd->add_option("--camera", run.camera, "Camera component to render from (path)");
@@ -53,16 +50,16 @@ int main(int argc, char** argv) {
   auto* cmp_cmd = app.add_subcommand("compare-state", "Compare two state dumps");
   cmp_cmd->add_option("reference", compare.reference, "Reference dump")->required();
   cmp_cmd->add_option("current", compare.current, "Current dump")->required();
-  cmp_cmd->add_option("--tol", compare.tol, "Largest allowed |difference| per coordinate")
-      ->check(CLI::NonNegativeNumber);
+  AddNumberOption(cmp_cmd, "--tol", compare.tol, "Largest allowed |difference| per coordinate",
+                  AtLeast(0));
 
   RenderOptions render;
   auto* render_cmd = app.add_subcommand("render", "Draw a dumped state through a scene's camera");
   render_cmd->add_option("state", render.state, "A --dump-state file (.json or .csv)")->required();
   render_cmd->add_option("--scene", render.scene, "The scene the state came from")->required();
   render_cmd->add_option("--output,-o", render.output, "PNG written (default render.png)");
-  render_cmd->add_option("--step", render.step, "Frame to draw (default: the last)")
-      ->check(CLI::NonNegativeNumber);
+  AddNumberOption(render_cmd, "--step", render.step, "Frame to draw (default: the last)",
+                  AtLeast(0));
   render_cmd->add_option("--camera", render.camera, "Camera component to render from (path)");
   render_cmd->add_option("--size", render.size, "Image size WxH in pixels");
   add_allow_plugin_path(render_cmd);
@@ -83,6 +80,8 @@ int main(int argc, char** argv) {
 #ifdef PLIANT_APP_HAS_SYNTH
   more.push_back(AddSynthCommand(app));
 #endif
+
+  AssertNumberOptionsChecked(app);
 
   try {
     app.parse(argc, argv);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "number_option.h"
 #include "pliant/calibration/synth.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/tetrahedron_fem.h"
@@ -140,25 +141,30 @@ Subcommand AddSynthCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--config", args->config, "JSON file of synth options (docs/recordings.md)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--seed", args->seed, "Random seed (noise, misregistration, markers)");
-  cmd->add_option("--E", args->young_modulus, "Young's modulus (Pa)");
-  cmd->add_option("--nu", args->poisson_ratio, "Poisson's ratio");
-  cmd->add_option("--noise", args->noise, "Depth noise sigma at 0.6 m (m), grows as z^2");
-  cmd->add_option("--force", args->force, "Largest load (N), pressing down at the top vertex");
-  cmd->add_option("--frames", args->frames, "Number of loaded frames (after one rest scan)");
-  cmd->add_option("--element-size", args->element_size, "Cylinder mesh edge length (m)");
+  AddNumberOption(cmd, "--seed", args->seed, "Random seed (noise, misregistration, markers)",
+                  Between(0, 4294967295.0));
+  AddNumberOption(cmd, "--E", args->young_modulus, "Young's modulus (Pa)");
+  AddNumberOption(cmd, "--nu", args->poisson_ratio, "Poisson's ratio");
+  AddNumberOption(cmd, "--noise", args->noise, "Depth noise sigma at 0.6 m (m), grows as z^2");
+  AddNumberOption(cmd, "--force", args->force,
+                  "Largest load (N), pressing down at the top vertex", Above(0));
+  AddNumberOption(cmd, "--frames", args->frames, "Number of loaded frames (after one rest scan)",
+                  Between(1, 100));
+  AddNumberOption(cmd, "--element-size", args->element_size, "Cylinder mesh edge length (m)");
   cmd->add_option("--mesh", args->mesh, "Tetrahedral mesh file instead of the cylinder");
   cmd->add_option("--method", args->method, "FEM method: small, large, polar, svd");
-  cmd->add_option("--element-order", args->element_order,
+  AddNumberOption(cmd, "--element-order", args->element_order,
                   "2: simulate the truth with quadratic tetrahedra on the mesh (handed over "
-                  "linear); 1: linear");
-  cmd->add_option("--quantisation", args->quantisation, "Depth quantisation step (m)");
-  cmd->add_option("--outliers", args->outliers, "Fraction of flying-pixel outliers");
-  cmd->add_option("--density", args->density, "Density (kg/m^3)");
+                  "linear); 1: linear",
+                  Between(1, 2));
+  AddNumberOption(cmd, "--quantisation", args->quantisation, "Depth quantisation step (m)");
+  AddNumberOption(cmd, "--outliers", args->outliers, "Fraction of flying-pixel outliers");
+  AddNumberOption(cmd, "--density", args->density, "Density (kg/m^3)");
   cmd->add_flag("--gravity", args->gravity, "The object's weight acts");
-  cmd->add_option("--distance", args->distance, "Camera distance from the object (m)");
-  cmd->add_option("--misregistration-mm", args->misregistration_mm, "Cloud misregistration (mm)");
-  cmd->add_option("--misregistration-deg", args->misregistration_deg,
+  AddNumberOption(cmd, "--distance", args->distance, "Camera distance from the object (m)");
+  AddNumberOption(cmd, "--misregistration-mm", args->misregistration_mm,
+                  "Cloud misregistration (mm)");
+  AddNumberOption(cmd, "--misregistration-deg", args->misregistration_deg,
                   "Cloud misregistration (deg)");
   cmd->add_flag("--quiet", args->quiet, "No progress output");
   return {cmd, [args] { return RunSynth(*args); }};
