@@ -89,7 +89,7 @@ void SyntheticAccuracy(benchmark::State& state) {
 BENCHMARK(SyntheticAccuracy)->Unit(benchmark::kSecond)->Iterations(1);
 
 void ControlCylinder(benchmark::State& state) {
-  const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
+  const std::string dir = std::string(PLIANT_DATA_DIR) + "/example-recordings/";
   const Recording rec = LoadRecording(dir + "control-cylinder");
   std::ifstream in(dir + "control-cylinder.truth.json");
   const nlohmann::json truth = nlohmann::json::parse(in);

@@ -192,7 +192,7 @@ TEST(EstimateNoise, WithinFifteenPercentOfTheKnownSigma) {
 }
 
 TEST(SampleSurface, DensityAndVisibility) {
-  const Recording rec = LoadRecording(fs::path(PLIANT_SHARED_DIR) / "data/example-recordings/control-cylinder");
+  const Recording rec = LoadRecording(fs::path(PLIANT_DATA_DIR) / "example-recordings/control-cylinder");
   // Area of the cylinder r = 48.3 mm, h = 61.6 mm (the faceted mesh is slightly smaller).
   const double r = 0.04830597516831662, h = 0.06156526200049439;
   const double area = 2 * M_PI * r * h + 2 * M_PI * r * r;
@@ -209,7 +209,7 @@ TEST(SampleSurface, DensityAndVisibility) {
 TEST(ExampleRecordings, RestFrameAlignmentRecoversTheTruthMisregistration) {
   for (const std::string name : {"control-cylinder", "gravity-box", "patch-cylinder"}) {
     SCOPED_TRACE(name);
-    const fs::path dir = fs::path(PLIANT_SHARED_DIR) / "data/example-recordings" / name;
+    const fs::path dir = fs::path(PLIANT_DATA_DIR) / "example-recordings" / name;
     const Recording rec = LoadRecording(dir);
     std::ifstream in(dir.string() + ".truth.json");
     const json truth = json::parse(in);

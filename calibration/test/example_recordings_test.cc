@@ -1,4 +1,4 @@
-// The CalculiX example recordings (shared/data/example-recordings): an independent FEM code's
+// The CalculiX example recordings (calibration/data/example-recordings): an independent FEM code's
 // data, not this code's. Each full calibration takes minutes, so these run only with
 // PLIANT_SLOW_TESTS=1 (docs/calibration.md has the figures they produce).
 #include <gtest/gtest.h>
@@ -21,7 +21,7 @@ struct Fit {
 
 Fit CalibrateExample(const std::string& name, bool quadratic = false) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) return {};
-  const std::string dir = std::string(PLIANT_SHARED_DIR) + "/data/example-recordings/";
+  const std::string dir = std::string(PLIANT_DATA_DIR) + "/example-recordings/";
   std::ifstream in(dir + name + ".truth.json");
   const auto truth = nlohmann::json::parse(in);
   Fit f;

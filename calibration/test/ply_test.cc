@@ -49,7 +49,7 @@ TEST(Ply, AgreesWithPclOnTheExampleClouds) {
   for (const std::string name : {"control-cylinder/rest.ply", "gravity-box/press-2.ply",
                                  "patch-cylinder/press-4.ply"}) {
     SCOPED_TRACE(name);
-    const fs::path f = fs::path(PLIANT_SHARED_DIR) / "data/example-recordings" / name;
+    const fs::path f = fs::path(PLIANT_DATA_DIR) / "example-recordings" / name;
     const Cloud ours = ReadPlyCloud(f), pcl = ReadPlyWithPcl(f);
     ASSERT_EQ(ours.size(), pcl.size());
     ASSERT_GT(ours.size(), 1000u);

@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path Examples() { return fs::path(PLIANT_SHARED_DIR) / "data" / "example-recordings"; }
+fs::path Examples() { return fs::path(PLIANT_DATA_DIR) / "example-recordings"; }
 
 json ReadJson(const fs::path& f) {
   std::ifstream in(f);

@@ -20,7 +20,7 @@ inline std::filesystem::path DataDir() {
 }
 
 inline std::filesystem::path RecordingsDir() {
-  return std::filesystem::path(PLIANT_SHARED_DIR) / "data" / "example-recordings";
+  return std::filesystem::path(PLIANT_DATA_DIR) / "example-recordings";
 }
 
 inline std::string ReadText(const std::filesystem::path& file) {

@@ -1,4 +1,4 @@
-// The SOFA peer scenes (../shared/reference/sofa) run to their end and compared with SOFA's
+// The SOFA peer scenes (tests/reference/sofa) run to their end and compared with SOFA's
 // recorded final states. The grids and the 6-tet cut reproduce SOFA's node for node, and the
 // force, mass and time integration follow SOFA's definitions, so the states agree up to
 // floating-point summation order, amplified over the run (cantilever: 1000 steps of a CG

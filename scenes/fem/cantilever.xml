@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- SOFA's cantilever.scn (../shared/reference/sofa): 8x26x8 grid cut into 7350 tetrahedra,
+<!-- SOFA's cantilever.scn (tests/reference/sofa): 8x26x8 grid cut into 7350 tetrahedra,
      fixed at y = 0, sagging under gravity; implicit Euler, Rayleigh 0.1 / 0.1, CG 25
      iterations. After 1000 steps the corner node at rest (5, 40, 5) ends at SOFA's
      (4.59849967, 34.5572031, -22.6027094) to ~1e-5 (docs/fem.md). Units are SOFA's. -->

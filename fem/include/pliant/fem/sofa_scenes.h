@@ -1,4 +1,4 @@
-// The two SOFA peer scenes of ../shared/reference/sofa (cantilever.scn, cylinder.scn), built
+// The two SOFA peer scenes of tests/reference/sofa (cantilever.scn, cylinder.scn), built
 // with the same parameters, for the regression tests and the benchmarks. dt = 0.01,
 // DiagonalMass massDensity 0.2, E = 1000, nu = 0.4, EulerImplicitSolver Rayleigh 0.1 / 0.1,
 // one end fixed by a BoxROI. Units are SOFA's (consistent, unspecified).
