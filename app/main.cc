@@ -92,6 +92,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     std::cerr << "pliant: error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const pliant::core::InputError& e) {  // a bad number (AddNumberOption)
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
   }
   if (allow_plugin_paths) pliant::core::AllowPluginPaths(true);
   try {

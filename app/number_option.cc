@@ -11,6 +11,20 @@ namespace {
 std::string Bound(const char* op, double x) { return std::string(op) + core::FormatDouble(x); }
 }  // namespace
 
+std::string OptionName(const std::string& names) {
+  std::string first;
+  std::size_t start = 0;
+  while (start <= names.size()) {
+    std::size_t end = names.find(',', start);
+    if (end == std::string::npos) end = names.size();
+    const std::string one = names.substr(start, end - start);
+    if (one.starts_with("--")) return one;
+    if (first.empty()) first = one;
+    start = end + 1;
+  }
+  return first;
+}
+
 std::string Describe(const NumberRange& r) {
   if (r.min && r.max) {
     return std::string("in ") + (r.min_open ? "(" : "[") + core::FormatDouble(*r.min) + ", " +

@@ -1,8 +1,9 @@
 // Numeric command-line options. Every number flag of `pliant` is declared with AddNumberOption,
 // which checks the text before CLI11 converts it, so that a bad value gets a message naming the
-// flag and the value (`--steps: 'abc' is not a whole number`, `--dt: '0' must be > 0`) and exit
-// code 2, instead of CLI11's (a range printed with numeric_limits' 300 digits). The text is also
-// rewritten in plain decimal, so that CLI11 never reads "010" as octal.
+// flag and the value (`--steps: error: 'abc' is not a whole number`, `--dt: error: '0' must be
+// > 0`: an InputError thrown out of CLI::App::parse, exit code 2) instead of CLI11's (a range
+// printed with numeric_limits' 300 digits). The text is also rewritten in plain decimal, so that
+// CLI11 never reads "010" as octal.
 #pragma once
 
 #include <CLI/CLI.hpp>
@@ -12,6 +13,8 @@
 #include <optional>
 #include <string>
 #include <type_traits>
+
+#include "pliant/core/error.h"
 
 namespace pliant::app {
 
@@ -39,6 +42,9 @@ std::string RangeViolation(const std::string& text, double value, const NumberRa
 /// ">= 0", "> 0", "in [0, 1)", "" (no bounds): shown in --help.
 std::string Describe(const NumberRange& range);
 
+/// The name a message gives the option: its first long name ("--output" of "-o,--output").
+std::string OptionName(const std::string& names);
+
 /// Checks `text` as a T (a whole number for integer types, a finite number for floating ones)
 /// within `range`; on success rewrites it in canonical decimal and returns "".
 template <typename T>
@@ -56,7 +62,8 @@ std::string CheckNumber(std::string& text, const NumberRange& range) {
       // A negative number for an unsigned type: say so through the range.
       if (std::is_unsigned_v<T> && digits.starts_with('-')) {
         long long negative = 0;
-        const auto [e2, r2] = std::from_chars(digits.data(), digits.data() + digits.size(), negative);
+        const auto [e2, r2] =
+            std::from_chars(digits.data(), digits.data() + digits.size(), negative);
         if (r2 == std::errc() && e2 == digits.data() + digits.size())
           return "'" + text + "' must be >= 0";
       }
@@ -91,7 +98,11 @@ CLI::Option* AddNumberOption(CLI::App* cmd, const std::string& name, T& value,
                 "AddNumberOption takes an integer or floating-point variable");
   CLI::Option* option = cmd->add_option(name, value, help);
   option->transform(CLI::Validator(
-      [range](std::string& text) { return internal::CheckNumber<T>(text, range); },
+      [range, flag = internal::OptionName(name)](std::string& text) {
+        const std::string error = internal::CheckNumber<T>(text, range);
+        if (!error.empty()) throw core::InputError({flag}, error);
+        return error;
+      },
       internal::Describe(range), kNumberValidatorName));
   return option;
 }

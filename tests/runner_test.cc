@@ -134,51 +134,52 @@ TEST_F(RunnerTest, BadNumbersNameTheFlagAndTheValue) {
   };
   const std::string osc = Path("osc.xml");
   const std::vector<Case> cases = {
-      {"run " + osc + " --steps abc", "--steps: 'abc' is not a whole number"},
-      {"run " + osc + " --steps 2.5", "--steps: '2.5' is not a whole number"},
-      {"run " + osc + " --steps -3", "--steps: '-3' must be >= 0"},
+      {"run " + osc + " --steps abc", "--steps: error: 'abc' is not a whole number"},
+      {"run " + osc + " --steps 2.5", "--steps: error: '2.5' is not a whole number"},
+      {"run " + osc + " --steps -3", "--steps: error: '-3' must be >= 0"},
       {"run " + osc + " --steps 99999999999999999999",
-       "--steps: '99999999999999999999' is out of range (-9223372036854775808 to "
+       "--steps: error: '99999999999999999999' is out of range (-9223372036854775808 to "
        "9223372036854775807)"},
-      {"run " + osc + " --until -1", "--until: '-1' must be >= 0"},
-      {"run " + osc + " --until 1x", "--until: '1x' is not a number"},
-      {"run " + osc + " --dt 0", "--dt: '0' must be > 0"},
-      {"run " + osc + " --dt nan", "--dt: 'nan' is not a number"},
-      {"run " + osc + " --dt inf", "--dt: 'inf' is not a finite number"},
-      {"run " + osc + " --dt 1e999", "--dt: '1e999' is out of range"},
-      {"run " + osc + " --dump-every x", "--dump-every: 'x' is not a whole number"},
-      {"run " + osc + " --snapshot-every 0", "--snapshot-every: '0' must be > 0"},
-      {"compare-state a.json b.json --tol -1", "--tol: '-1' must be >= 0"},
-      {"render s.json --scene " + osc + " --step last", "--step: 'last' is not a whole number"},
+      {"run " + osc + " --until -1", "--until: error: '-1' must be >= 0"},
+      {"run " + osc + " --until 1x", "--until: error: '1x' is not a number"},
+      {"run " + osc + " --dt 0", "--dt: error: '0' must be > 0"},
+      {"run " + osc + " --dt nan", "--dt: error: 'nan' is not a number"},
+      {"run " + osc + " --dt inf", "--dt: error: 'inf' is not a finite number"},
+      {"run " + osc + " --dt 1e999", "--dt: error: '1e999' is out of range"},
+      {"run " + osc + " --dump-every x", "--dump-every: error: 'x' is not a whole number"},
+      {"run " + osc + " --snapshot-every 0", "--snapshot-every: error: '0' must be > 0"},
+      {"compare-state a.json b.json --tol -1", "--tol: error: '-1' must be >= 0"},
+      {"render s.json --scene " + osc + " --step last",
+       "--step: error: 'last' is not a whole number"},
   };
   std::vector<Case> all = cases;
   if (Pliant("calibrate --help").code == 0) {
     for (const char* flag : {"--starts", "--max-evals", "--refine", "--subdivide",
                              "--element-order", "--threads"})
       all.push_back({std::string("calibrate rec ") + flag + " abc",
-                     std::string(flag) + ": 'abc' is not a whole number"});
+                     std::string(flag) + ": error: 'abc' is not a whole number"});
     for (const char* flag : {"--alpha", "--xtol", "--ftol", "--merge-radius", "--basin-radius",
                              "--voxel"})
       all.push_back({std::string("calibrate rec ") + flag + " abc",
-                     std::string(flag) + ": 'abc' is not a number"});
-    all.push_back({"calibrate rec --starts 0", "--starts: '0' must be in [1, 50]"});
-    all.push_back({"calibrate rec --xtol 1", "--xtol: '1' must be in (0, 1)"});
+                     std::string(flag) + ": error: 'abc' is not a number"});
+    all.push_back({"calibrate rec --starts 0", "--starts: error: '0' must be in [1, 50]"});
+    all.push_back({"calibrate rec --xtol 1", "--xtol: error: '1' must be in (0, 1)"});
   }
   if (Pliant("synth --help").code == 0) {
     for (const char* flag : {"--seed", "--frames", "--element-order"})
       all.push_back({std::string("synth --out x ") + flag + " abc",
-                     std::string(flag) + ": 'abc' is not a whole number"});
+                     std::string(flag) + ": error: 'abc' is not a whole number"});
     for (const char* flag : {"--E", "--nu", "--noise", "--force", "--element-size",
                              "--quantisation", "--outliers", "--density", "--distance",
                              "--misregistration-mm", "--misregistration-deg"})
       all.push_back({std::string("synth --out x ") + flag + " abc",
-                     std::string(flag) + ": 'abc' is not a number"});
-    all.push_back({"synth --out x --seed -5", "--seed: '-5' must be in [0, 4294967295]"});
+                     std::string(flag) + ": error: 'abc' is not a number"});
+    all.push_back({"synth --out x --seed -5", "--seed: error: '-5' must be in [0, 4294967295]"});
   }
   for (const Case& c : all) {
     const Result r = Pliant(c.args);
     EXPECT_EQ(r.code, 2) << c.args << "\n" << r.output;
-    EXPECT_EQ(r.output, "pliant: error: " + c.message + "\n") << c.args;
+    EXPECT_EQ(r.output, c.message + "\n") << c.args;
   }
   // A leading zero is decimal, not octal: 010 steps are ten.
   const Result ten = Pliant("run " + osc + " --steps 010 --dt 0.01");

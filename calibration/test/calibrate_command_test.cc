@@ -150,18 +150,19 @@ TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {
          "--fit: error: 'object/fem.poissonRatio': bounds [0, 0.7] leave the field's range");
   expect(Pliant("calibrate " + rec + " --fit object/fem.method:0:1"), "is a enum");
   expect(Pliant("calibrate " + rec + " --set object/fem.poissonRatio=0.7"), "--set: error:");
-  expect(Pliant("calibrate " + rec + " --alpha -1"), "--alpha: error: alpha = -1");
-  expect(Pliant("calibrate " + rec + " --starts 0"), "--starts: error:");
+  expect(Pliant("calibrate " + rec + " --alpha -1"), "--alpha: error: '-1' must be >= 0");
+  expect(Pliant("calibrate " + rec + " --starts 0"), "--starts: error: '0' must be in [1, 50]");
   expect(Pliant("calibrate " + rec + " --refine-alignment some"),
          "--refine-alignment: error: 'some' is not none, unobserved or all");
-  expect(Pliant("calibrate " + rec + " --threads -1"), "--threads: error: threads = -1");
+  expect(Pliant("calibrate " + rec + " --threads -1"),
+         "--threads: error: '-1' must be in [0, 256]");
   expect(Pliant("calibrate " + rec + " --merge-radius 1.5"),
-         "--merge-radius: error: merge-radius = 1.5 must be in [0, 1)");
+         "--merge-radius: error: '1.5' must be in [0, 1)");
   expect(Pliant("calibrate " + rec + " --basin-radius -0.1"),
-         "--basin-radius: error: basin-radius = -0.1 must be in [0, 1)");
-  expect(Pliant("calibrate " + rec + " --xtol 0"), "--xtol: error: xtol = 0 must be in (0, 1)");
+         "--basin-radius: error: '-0.1' must be in [0, 1)");
+  expect(Pliant("calibrate " + rec + " --xtol 0"), "--xtol: error: '0' must be in (0, 1)");
   expect(Pliant("calibrate " + rec + " --element-order 3"),
-         "--element-order: error: element-order = 3 must be 1 (linear tetrahedra) or 2");
+         "--element-order: error: '3' must be in [1, 2]");
   expect(Pliant("calibrate " + rec + " --scene /nonexistent.xml"),
          "--scene: error: cannot read the scene template");
   expect(Pliant("calibrate " + (kTmp / "missing").string()),
