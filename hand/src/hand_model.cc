@@ -16,6 +16,7 @@
 #include <set>
 
 #include "pliant/core/error.h"
+#include "pliant/core/xml_syntax.h"
 #include "stl_reader_internal.h"
 
 namespace pliant::hand {
@@ -91,8 +92,11 @@ HandModel HandModel::FromUrdfString(const std::string& xml, const std::string& s
   //    neither: its maps are sorted by name and carry no line numbers).
   tinyxml2::XMLDocument doc;
   const tinyxml2::XMLError xml_status = doc.Parse(xml.c_str(), xml.size());
-  PLIANT_CHECK_INPUT(xml_status == tinyxml2::XML_SUCCESS, at(doc.ErrorLineNum()),
-                     "malformed URDF: ", doc.ErrorStr());
+  if (xml_status != tinyxml2::XML_SUCCESS) {
+    const core::InputError e = core::XmlSyntaxError(source_name, xml, doc.ErrorName(),
+                                                    doc.ErrorLineNum(), doc.ErrorStr());
+    throw core::InputError(e.location(), "malformed URDF: " + e.message());
+  }
   const tinyxml2::XMLElement* robot = doc.RootElement();
   PLIANT_CHECK_INPUT(robot != nullptr && std::string_view(robot->Name()) == "robot",
                      at(robot ? robot->GetLineNum() : 0),

@@ -262,7 +262,9 @@ TEST(HandModelTest, RefusesMalformedXmlWithLine) {
   const std::string message =
       ErrorOf([&] { HandModel::FromUrdfString(xml, "bad.urdf", TwoFingerOptions()); });
   EXPECT_THAT(message, HasSubstr("bad.urdf:"));
-  EXPECT_THAT(message, HasSubstr(": error: malformed URDF"));
+  EXPECT_THAT(message, HasSubstr(": error: malformed URDF: XML syntax error: <link> opened at "
+                                 "line"));
+  EXPECT_THAT(message, HasSubstr("is never closed (nor is <robot> opened at line"));
 }
 
 TEST(HandModelTest, RefusesNonRobotRoot) {
