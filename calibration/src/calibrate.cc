@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "pliant/calibration/visibility.h"
+#include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/core/field_traits.h"
 #include "pliant/fem/blas_threads.h"
@@ -977,9 +978,10 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                       {"residual_count", r.residual_count},
                       {"formula", "Cov = sigma^2 / N (H / 2)^-1"}};
   j["warnings"] = r.warnings;
-  std::ofstream(dir / "result.json") << j.dump(1) << "\n";
+  // result.json is written last (below): its presence means every other output is complete.
 
-  std::ofstream csv(dir / "trace.csv");
+  core::AtomicOutputFile trace((dir / "trace.csv").string(), /*binary=*/false);
+  std::ostream& csv = trace.stream();
   csv << "start,iteration,evaluation,best,intermediate,worst";
   for (const auto& p : r.parameters) csv << "," << p.parameter.path;
   csv << "\n";
@@ -991,6 +993,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
       csv << "," << r.parameters[k].parameter.FromUnit(row.best_u[k]);
     csv << "\n";
   }
+  trace.Commit();
   WriteConvergencePlot(r.optimizer.trace, static_cast<int>(r.optimizer.starts.size()),
                        dir / "convergence.png");
 
@@ -1028,12 +1031,14 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     values.insert(values.end(), {std::to_string(a.anchor), axes(a.anchor_axes),
                                  std::to_string(a.spin), axes(a.spin_axes)});
   }
-  std::ofstream(dir / "calibrated.xml")
-      << RewriteSceneFields(template_xml, *scene, fields, values);
+  core::WriteFileAtomically((dir / "calibrated.xml").string(),
+                            RewriteSceneFields(template_xml, *scene, fields, values));
 
   // Per-vertex residuals (for display and the diagnosis of what the model misses).
   for (const auto& f : r.frames) {
-    std::ofstream out(dir / ("residuals-" + f.name + ".csv"));
+    core::AtomicOutputFile file((dir / ("residuals-" + f.name + ".csv")).string(),
+                                /*binary=*/false);
+    std::ostream& out = file.stream();
     out.precision(9);
     out << "vertex,x,y,z,visible,residual\n";
     for (std::size_t i = 0; i < f.positions.size(); ++i) {
@@ -1042,6 +1047,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
           << f.positions[i].z() << "," << int(f.visible[i]) << "," << f.surface_residual[i]
           << "\n";
     }
+    file.Commit();
   }
   if (pictures) {
     const std::vector<fem::Triangle> boundary = fem::SurfaceTriangles(rec.mesh);
@@ -1049,6 +1055,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     for (const auto& f : r.frames)
       WriteResidualPicture(rec, r, f, boundary, renderer, dir / ("frame-" + f.name + ".png"));
   }
+  core::WriteFileAtomically((dir / "result.json").string(), j.dump(1) + "\n");
 }
 
 }  // namespace pliant::calibration

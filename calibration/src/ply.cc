@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "pliant/calibration/recording.h"
+#include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 
 namespace pliant::calibration {
@@ -258,8 +259,8 @@ Cloud ReadPlyCloud(const fs::path& path) {
 }
 
 void WritePlyCloud(const fs::path& path, const Cloud& cloud, bool binary) {
-  std::ofstream out(path, std::ios::binary);
-  PLIANT_CHECK_INPUT(out.good(), (SourceLocation{path.string(), 0}), "cannot write the PLY file");
+  core::AtomicOutputFile file(path.string());
+  std::ostream& out = file.stream();
   out << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n"
       << "comment pliant point cloud, world frame, metres\n"
       << "element vertex " << cloud.size() << "\nproperty double x\nproperty double y\n"
@@ -273,7 +274,7 @@ void WritePlyCloud(const fs::path& path, const Cloud& cloud, bool binary) {
       out << buf;
     }
   }
-  PLIANT_CHECK_INPUT(out.good(), (SourceLocation{path.string(), 0}), "cannot write the PLY file");
+  file.Commit();
 }
 
 }  // namespace pliant::calibration

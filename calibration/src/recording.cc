@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/mesh_io.h"
 #include "recording_json_lines.h"
@@ -413,9 +414,7 @@ void WriteRecording(const Recording& rec, const fs::path& dir, bool binary_ply) 
     frames.push_back(fj);
   }
   root["frames"] = frames;
-  std::ofstream out(dir / "recording.json");
-  out << root.dump(1) << "\n";
-  PLIANT_CHECK_INPUT(out.good(), where, "cannot write recording.json");
+  core::WriteFileAtomically((dir / "recording.json").string(), root.dump(1) + "\n");
 }
 
 }  // namespace pliant::calibration

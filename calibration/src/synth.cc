@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/cylinder_mesh.h"
 #include "pliant/fem/mass.h"
@@ -383,9 +384,7 @@ fs::path WriteSyntheticRecording(const SynthResult& r, const fs::path& dir_in) {
                                  {"outliers", f.outliers}}}});
   t["frames"] = frames;
   const fs::path truth_file = dir.string() + ".truth.json";
-  std::ofstream out(truth_file);
-  out << t.dump(1) << "\n";
-  PLIANT_CHECK_INPUT(out.good(), (SourceLocation{truth_file.string(), 0}), "cannot write the truth");
+  core::WriteFileAtomically(truth_file.string(), t.dump(1) + "\n");
   return truth_file;
 }
 

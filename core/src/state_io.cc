@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/core/scene.h"
 
@@ -34,8 +35,8 @@ void WriteStateDump(const StateDump& dump, const std::string& path) {
   const bool json = EndsWith(path, ".json");
   PLIANT_CHECK_INPUT(json || EndsWith(path, ".csv"), SourceLocation{path}, 
                      "state dump must end in .json or .csv");
-  std::ofstream out(path);
-  PLIANT_CHECK_INPUT(out.good(), SourceLocation{path}, "cannot write the state dump");
+  AtomicOutputFile file(path, /*binary=*/false);
+  std::ostream& out = file.stream();
   out << std::setprecision(17);
   if (json) {
     nlohmann::json j;
@@ -63,7 +64,7 @@ void WriteStateDump(const StateDump& dump, const std::string& path) {
           out << f.step << ',' << f.time << ',' << name << ',' << i << ',' << points[i].x() << ','
               << points[i].y() << ',' << points[i].z() << '\n';
   }
-  PLIANT_CHECK_INPUT(out.good(), SourceLocation{path}, "error while writing the state dump");
+  file.Commit();
 }
 
 namespace {

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "mesh_io_internal.h"
+#include "pliant/core/atomic_file.h"
 #include "pliant/fem/mesh_topology.h"
 
 namespace pliant::fem {
@@ -270,19 +271,36 @@ int NodeTagMap::At(long tag, const core::SourceLocation& where) const {
 
 namespace {
 
-std::FILE* OpenForWriting(const std::filesystem::path& file) {
-  std::FILE* f = std::fopen(file.string().c_str(), "wb");
-  PLIANT_CHECK_INPUT(f != nullptr, (core::SourceLocation{file.string(), 0}),
-                     "cannot write mesh file: ", std::strerror(errno));
-  return f;
-}
+// A mesh file written through stdio to a temporary file that replaces `file` on Close(), so
+// that an interrupted write never leaves a truncated mesh under the file's name.
+class MeshFileWriter {
+ public:
+  explicit MeshFileWriter(const std::filesystem::path& file)
+      : file_(file), out_(file.string()), f_(std::fopen(out_.temp_path().c_str(), "wb")) {
+    PLIANT_CHECK_INPUT(f_ != nullptr, (core::SourceLocation{file_.string(), 0}),
+                       "cannot write mesh file: ", std::strerror(errno));
+  }
+  ~MeshFileWriter() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+  MeshFileWriter(const MeshFileWriter&) = delete;
+  MeshFileWriter& operator=(const MeshFileWriter&) = delete;
 
-void CloseAfterWriting(std::FILE* f, const std::filesystem::path& file) {
-  const bool ok = std::ferror(f) == 0;
-  const bool closed = std::fclose(f) == 0;
-  PLIANT_CHECK_INPUT(ok && closed, (core::SourceLocation{file.string(), 0}),
-                     "error while writing mesh file");
-}
+  std::FILE* get() const { return f_; }
+  void Close() {
+    const bool ok = std::ferror(f_) == 0;
+    const bool closed = std::fclose(f_) == 0;
+    f_ = nullptr;
+    PLIANT_CHECK_INPUT(ok && closed, (core::SourceLocation{file_.string(), 0}),
+                       "error while writing mesh file");
+    out_.Commit();
+  }
+
+ private:
+  std::filesystem::path file_;
+  core::AtomicOutputFile out_;
+  std::FILE* f_;
+};
 
 long TagOf(const TetMesh& mesh, int v) {
   return mesh.node_tags.empty() ? v + 1L : mesh.node_tags[v];
@@ -292,7 +310,8 @@ long TagOf(const TetMesh& mesh, int v) {
 
 void WriteGmshMesh(const TetMesh& mesh, const std::filesystem::path& file, GmshFormat format) {
   PLIANT_ASSERT(mesh.node_tags.empty() || mesh.node_tags.size() == mesh.points.size());
-  std::FILE* f = OpenForWriting(file);
+  MeshFileWriter writer(file);
+  std::FILE* f = writer.get();
   const size_t nv = mesh.points.size();
   const size_t nt = mesh.tetrahedra.size();
   const size_t nf = mesh.triangles.size();
@@ -355,11 +374,12 @@ void WriteGmshMesh(const TetMesh& mesh, const std::filesystem::path& file, GmshF
     }
     std::fprintf(f, "$EndElements\n");
   }
-  CloseAfterWriting(f, file);
+  writer.Close();
 }
 
 void WriteVtkMesh(const TetMesh& mesh, const std::filesystem::path& file) {
-  std::FILE* f = OpenForWriting(file);
+  MeshFileWriter writer(file);
+  std::FILE* f = writer.get();
   const size_t nt = mesh.tetrahedra.size();
   const size_t nf = mesh.triangles.size();
   std::fprintf(f,
@@ -373,7 +393,7 @@ void WriteVtkMesh(const TetMesh& mesh, const std::filesystem::path& file) {
   std::fprintf(f, "CELL_TYPES %zu\n", nt + nf);
   for (size_t i = 0; i < nt; ++i) std::fprintf(f, "10\n");
   for (size_t i = 0; i < nf; ++i) std::fprintf(f, "5\n");
-  CloseAfterWriting(f, file);
+  writer.Close();
 }
 
 }  // namespace pliant::fem

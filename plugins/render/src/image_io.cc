@@ -10,6 +10,8 @@
 #include <memory>
 #include <sstream>
 
+#include "pliant/core/atomic_file.h"
+
 namespace pliant::render {
 namespace {
 
@@ -61,6 +63,21 @@ File OpenOrThrow(const std::string& path, const char* mode, const char* what) {
   PLIANT_CHECK_INPUT(file != nullptr, At(path), "cannot open ", what, " for ",
                      mode[0] == 'r' ? "reading" : "writing", ": ", std::strerror(errno));
   return file;
+}
+
+// Writes the rows through libpng to a temporary file that replaces `path` once complete.
+void WritePngAtomically(const std::string& path, const char* what, int width, int height,
+                        int color_type, int bit_depth, png_bytep* rows) {
+  core::AtomicOutputFile out(path);
+  File file(std::fopen(out.temp_path().c_str(), "wb"));
+  PLIANT_CHECK_INPUT(file != nullptr, At(path), "cannot open ", what, " for writing: ",
+                     std::strerror(errno));
+  PngError error;
+  const bool ok = WriteRows(file.get(), width, height, color_type, bit_depth, rows, &error);
+  PLIANT_CHECK_INPUT(ok, At(path), "cannot write ", what, ": ", error.message);
+  PLIANT_CHECK_INPUT(std::fclose(file.release()) == 0, At(path), "cannot write ", what, ": ",
+                     std::strerror(errno));
+  out.Commit();
 }
 
 struct PngHeader {
@@ -133,17 +150,11 @@ void WritePng(const std::string& path, const Image8& image) {
                                                : -1;
   PLIANT_CHECK_INPUT(color_type >= 0, At(path), "WritePng: channels = ", image.channels,
                      " must be 1, 3 or 4");
-  File file = OpenOrThrow(path, "wb", "PNG");
   std::vector<png_bytep> rows(image.height);
   for (int j = 0; j < image.height; ++j) {
     rows[j] = const_cast<png_bytep>(image.at(0, j));
   }
-  PngError error;
-  const bool ok =
-      WriteRows(file.get(), image.width, image.height, color_type, 8, rows.data(), &error);
-  PLIANT_CHECK_INPUT(ok, At(path), "cannot write PNG: ", error.message);
-  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path),
-                     "cannot write PNG: ", std::strerror(errno));
+  WritePngAtomically(path, "PNG", image.width, image.height, color_type, 8, rows.data());
 }
 
 Image8 ReadPng(const std::string& path) {
@@ -186,13 +197,8 @@ void WriteDepthPngMillimetres(const std::string& path, const DepthImage& depth) 
   }
   std::vector<png_bytep> rows(depth.height);
   for (int j = 0; j < depth.height; ++j) rows[j] = bytes.data() + std::size_t(j) * depth.width * 2;
-  File file = OpenOrThrow(path, "wb", "depth PNG");
-  PngError error;
-  const bool ok = WriteRows(file.get(), depth.width, depth.height, PNG_COLOR_TYPE_GRAY, 16,
-                            rows.data(), &error);
-  PLIANT_CHECK_INPUT(ok, At(path), "cannot write depth PNG: ", error.message);
-  PLIANT_CHECK_INPUT(std::fflush(file.get()) == 0, At(path),
-                     "cannot write depth PNG: ", std::strerror(errno));
+  WritePngAtomically(path, "depth PNG", depth.width, depth.height, PNG_COLOR_TYPE_GRAY, 16,
+                     rows.data());
 }
 
 DepthImage ReadDepthPngMillimetres(const std::string& path) {
@@ -218,8 +224,8 @@ void WritePfm(const std::string& path, const DepthImage& depth) {
                      At(path), "WritePfm: depth image of ", depth.width, "x", depth.height, " has ",
                      depth.metres.size(), " values");
   static_assert(sizeof(float) == 4);
-  std::ofstream out(path, std::ios::binary);
-  PLIANT_CHECK_INPUT(out.good(), At(path), "cannot open PFM for writing: ", std::strerror(errno));
+  core::AtomicOutputFile file(path);
+  std::ostream& out = file.stream();
   out << "Pf\n" << depth.width << " " << depth.height << "\n-1.0\n";
   std::vector<unsigned char> row(std::size_t(depth.width) * 4);
   for (int j = depth.height - 1; j >= 0; --j) {  // PFM stores the bottom row first
@@ -231,8 +237,7 @@ void WritePfm(const std::string& path, const DepthImage& depth) {
     }
     out.write(reinterpret_cast<const char*>(row.data()), std::streamsize(row.size()));
   }
-  out.flush();
-  PLIANT_CHECK_INPUT(out.good(), At(path), "cannot write PFM");
+  file.Commit();
 }
 
 DepthImage ReadPfm(const std::string& path) {

@@ -242,7 +242,8 @@ TEST(RenderPngIo, RoundTripsAndErrors) {
             std::string::npos);
   EXPECT_NE(ErrorOf([] {
               WritePng("/no/such/dir/x.png", Image8(2, 2, 3));
-            }).find("cannot open PNG for writing"),
+            }).find("x.png: error: cannot create a file in '/no/such/dir': No such file or "
+                    "directory"),
             std::string::npos);
   EXPECT_NE(ErrorOf([] { Image8(0, 3, 3); }).find("size 0x3"), std::string::npos);
 }
