@@ -12,6 +12,7 @@
 #                                      (repeatable); the page lists what was run
 #   bash scripts/bench.sh --out FILE   write the page to FILE instead
 #   bash scripts/bench.sh --no-build   use the existing build/release
+#   bash scripts/bench.sh --report-only  rewrite the page from the JSON of the last run
 #
 # Every run sets OPENBLAS_NUM_THREADS=1: OpenBLAS's own threads spin against the benchmark's on
 # a small machine and make CHOLMOD's timings erratic (the modules that run in parallel set it
@@ -24,15 +25,17 @@ root=$(pwd)
 
 quick=0
 build=1
+report_only=0
 out=""
 only=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --quick) quick=1 ;;
     --no-build) build=0 ;;
+    --report-only) report_only=1; build=0 ;;
     --out) out="$2"; shift ;;
     --only) only+=("$2"); shift ;;
-    -h|--help) sed -n '2,21p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "bench.sh: error: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -48,8 +51,6 @@ fi
 
 bin="build/release/bin"
 results="build/release/bench"
-rm -rf "$results"
-mkdir -p "$results"
 
 export OPENBLAS_NUM_THREADS=1
 if [[ $quick == 1 ]]; then
@@ -60,6 +61,9 @@ else
   extra=()
 fi
 
+if [[ $report_only == 0 ]]; then
+rm -rf "$results"
+mkdir -p "$results"
 start=$(date +%s)
 ran=()
 for exe in "$bin"/*_bench; do
@@ -77,14 +81,19 @@ for exe in "$bin"/*_bench; do
   echo "bench.sh: $name took $(( $(date +%s) - t0 )) s" >&2
   ran+=("$name")
 done
-seconds=$(( $(date +%s) - start ))
 if [[ ${#ran[@]} -eq 0 ]]; then
   echo "bench.sh: error: no benchmark executable in $bin" >&2
   exit 1
 fi
+echo $(( $(date +%s) - start )) >"$results/seconds"
+echo "$quick" >"$results/quick"
+fi
+seconds=$(cat "$results/seconds")
+quick=$(cat "$results/quick")
 
 commit=$(git rev-parse --short=12 HEAD)
 if [[ -n "$(git status --porcelain --untracked-files=no)" ]]; then commit="$commit (dirty)"; fi
+[[ -f "$results/commit" ]] && commit=$(cat "$results/commit") || echo "$commit" >"$results/commit"
 cpu=$(grep -m1 '^model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ *//')
 cores=$(nproc)
 mem_kb=$(grep -m1 MemTotal /proc/meminfo | awk '{print $2}')
@@ -117,6 +126,7 @@ for path in sorted(glob.glob(os.path.join(results, "*.json"))):
     with open(path) as f:
         data = json.load(f)
     context.setdefault("load_avg", data.get("context", {}).get("load_avg"))
+    context.setdefault("date", data.get("context", {}).get("date"))
     runs[exe] = [b for b in data.get("benchmarks", []) if b.get("run_type", "iteration") == "iteration"]
 
 def short(name):
@@ -211,6 +221,9 @@ FIGURES = [
      ("abs<=", 0.05), "|dnu| <= 0.05", "-"),
 ]
 
+def cell(text):
+    return text.replace("|", "\\|")
+
 def combine(values, how):
     values = [v for v in values if v is not None]
     if not values:
@@ -242,6 +255,7 @@ w("(a smoke check with a small `--benchmark_min_time` and the reduced calibratio
 w("")
 w("| | |")
 w("|---|---|")
+w(f"| measured | {context.get('date') or '-'} (start of the first benchmark) |")
 w(f"| generated | {datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')} |")
 w(f"| commit | `{commit}` |")
 w(f"| mode | {'quick (smoke check: these figures are not measurements)' if quick else 'full (PLIANT_BENCH_FULL=1)'} |")
@@ -271,7 +285,7 @@ for what, exe, pattern, metric, unit, scale, how, target, target_text, peer in F
     v = None if v is None else v * scale
     shown = "-" if v is None else (fmt(v) + (" " + unit if unit else ""))
     peer_text = peer if peer == "-" else f"{peer} [{SOFA_SOURCE}]"
-    w(f"| {what} (`{exe}`) | {shown} | {target_text} | {verdict(v, target)} | {peer_text} |")
+    w(f"| {cell(what)} (`{exe}`) | {shown} | {cell(target_text)} | {verdict(v, target)} | {cell(peer_text)} |")
 w("")
 w("## Every benchmark")
 w("")
@@ -297,7 +311,13 @@ for exe in sorted(runs):
         t = f"{fmt(b['real_time'])} {b.get('time_unit', 'ns')}"
         if b.get("error_occurred"):
             t = "error: " + b.get("error_message", "")
-        w(f"| `{short(b['name'])}` | {t} | {b.get('iterations', '')} | {', '.join(counters)} |")
+        # A counter named "iterations" (the QP's working-set changes) replaces the run's
+        # iteration count in Google Benchmark's JSON: show it as a counter.
+        its = b.get("iterations", "")
+        if isinstance(its, float) and not its.is_integer():
+            counters.insert(0, f"iterations (counter) {fmt(its)}")
+            its = "-"
+        w(f"| `{short(b['name'])}` | {t} | {its} | {', '.join(counters)} |")
 w("")
 with open(out, "w") as f:
     f.write("\n".join(lines))
