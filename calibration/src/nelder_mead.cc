@@ -33,11 +33,22 @@ struct Context {
   int calls = 0;  // within the start
   double best = HUGE_VAL;
   std::vector<std::pair<double, Eigen::VectorXd>> simplex;  // best n + 1 distinct points
+  const std::atomic<bool>* stop = nullptr;
+  bool stopped = false;
 };
+
+// Before each objective call: a requested stop ends the start (NLopt returns FORCED_STOP).
+void StopIfRequested(Context& c) {
+  if (c.stop != nullptr && c.stop->load()) {
+    c.stopped = true;
+    throw nlopt::forced_stop();
+  }
+}
 
 double Objective(unsigned n, const double* x, double* grad, void* data) {
   (void)grad;
   auto& c = *static_cast<Context*>(data);
+  StopIfRequested(c);
   const Eigen::VectorXd u = Eigen::Map<const Eigen::VectorXd>(x, n);
   double v = (*c.f)(u);
   if (!std::isfinite(v)) v = 1e300;
@@ -87,6 +98,7 @@ double Objective(unsigned n, const double* x, double* grad, void* data) {
         for (int i = 1; i <= points && !hill && !lower; ++i) {
           const double t = static_cast<double>(i) / (points + 1);
           const Eigen::VectorXd p = u_best + t * (done.u - u_best);
+          StopIfRequested(c);
           double value = (*c.f)(p);
           if (!std::isfinite(value)) value = 1e300;
           ++c.calls;
@@ -119,7 +131,7 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
   const auto centres =
       options.centres.empty() ? StartingPoints(dimension, options.starts) : options.centres;
   for (const auto& c : centres) PLIANT_ASSERT(c.size() == dimension, "centre of wrong size");
-  for (int s = 0; s < static_cast<int>(centres.size()); ++s) {
+  for (int s = 0; s < static_cast<int>(centres.size()) && !result.stopped; ++s) {
     nlopt::opt opt(nlopt::LN_NELDERMEAD, static_cast<unsigned>(dimension));
     opt.set_lower_bounds(std::vector<double>(dimension, 0.0));
     opt.set_upper_bounds(std::vector<double>(dimension, 1.0));
@@ -136,21 +148,26 @@ NelderMeadResult MinimizeNelderMead(const std::function<double(const Eigen::Vect
     c.merge_radius = options.merge_radius;
     c.basin_radius = options.basin_radius;
     c.basin_test_spacing = options.basin_test_spacing;
+    c.stop = options.stop;
     opt.set_min_objective(Objective, &c);
     StartResult sr;
     sr.u0 = centres[s];
     double value = HUGE_VAL;
     try {
       sr.nlopt_result = static_cast<int>(opt.optimize(x, value));
-    } catch (const nlopt::forced_stop&) {  // merged
+    } catch (const nlopt::forced_stop&) {  // merged or stopped
       sr.nlopt_result = static_cast<int>(nlopt::FORCED_STOP);
     } catch (const std::exception&) {  // roundoff-limited: keep the best point
       sr.nlopt_result = -4;
     }
+    // NLopt reports a forced stop as FORCED_STOP (or throws, as above).
+    if (c.stopped) sr.nlopt_result = static_cast<int>(nlopt::FORCED_STOP);
+    result.stopped = c.stopped;
+    if (c.stopped && c.simplex.empty()) break;  // stopped before its first call: no point
     sr.merged_into = c.merged_into;
     sr.u = Eigen::Map<Eigen::VectorXd>(x.data(), dimension);
     sr.value = value;
-    if (sr.merged_into >= 0) {  // the best point it evaluated (NLopt's x may be another)
+    if (sr.merged_into >= 0 || c.stopped) {  // its best point (NLopt's x may be another)
       sr.u = c.simplex.front().second;
       sr.value = c.simplex.front().first;
     }

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 
 namespace pliant::calibration {
@@ -148,6 +150,37 @@ TEST(NelderMead, TheHillValleyTestKeepsAStartInASeparateNearbyWell) {
   const NelderMeadResult one = MinimizeNelderMead(bowl, 1, o);
   EXPECT_EQ(one.starts[1].merged_into, 0);
   EXPECT_LT(one.starts[1].evaluations, r.starts[1].evaluations);
+}
+
+// The stop flag (set, as by a signal handler, during the 7th call) ends the search before the
+// next call: the best point evaluated so far is the result and the later starts do not run.
+TEST(NelderMead, AStopRequestEndsTheSearchWithTheBestPointSoFar) {
+  std::atomic<bool> stop{false};
+  std::vector<std::pair<double, Eigen::VectorXd>> calls;
+  auto f = [&](const Eigen::VectorXd& u) {
+    const double v = (u - Eigen::Vector2d(0.3, 0.7)).squaredNorm();
+    calls.emplace_back(v, u);
+    if (calls.size() == 7) stop = true;
+    return v;
+  };
+  NelderMeadOptions o;
+  o.stop = &stop;
+  const NelderMeadResult r = MinimizeNelderMead(f, 2, o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_EQ(r.evaluations, 7);
+  ASSERT_EQ(r.starts.size(), 1u);
+  EXPECT_EQ(r.starts[0].nlopt_result, -5);
+  const auto best = *std::min_element(calls.begin(), calls.end(), [](const auto& a, const auto& b) {
+    return a.first < b.first;
+  });
+  EXPECT_EQ(r.value, best.first);
+  EXPECT_EQ(r.u, best.second);
+  // Set before the first call: nothing evaluated, no start, no point.
+  const NelderMeadResult none = MinimizeNelderMead(f, 2, o);
+  EXPECT_TRUE(none.stopped);
+  EXPECT_EQ(none.evaluations, 0);
+  EXPECT_TRUE(none.starts.empty());
+  EXPECT_EQ(none.u.size(), 0);
 }
 
 TEST(NelderMead, StartingPointsAreALatinHypercube) {

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <functional>
 #include <vector>
 
@@ -47,6 +48,10 @@ struct NelderMeadOptions {
   /// Explicit starting centres (unit cube); empty: StartingPoints(dimension, starts). When
   /// given, `starts` is their number.
   std::vector<Eigen::VectorXd> centres;
+  /// Checked before each objective call (may be null): once set, the search stops there (no
+  /// further call), NelderMeadResult::stopped is set and the best point evaluated so far is
+  /// the result. A signal handler may set it (a lock-free atomic store is async-signal-safe).
+  const std::atomic<bool>* stop = nullptr;
 };
 
 struct SimplexTraceRow {
@@ -62,7 +67,7 @@ struct StartResult {
   Eigen::VectorXd u;   ///< where it ended
   double value = 0;
   int evaluations = 0;
-  int nlopt_result = 0;  ///< nlopt::result code (-5, forced stop, when merged)
+  int nlopt_result = 0;  ///< nlopt::result code (-5, forced stop, when merged or stopped)
   int merged_into = -1;  ///< the earlier start whose basin it entered, or -1
   int basin_test_evaluations = 0;  ///< objective calls of its hill-valley tests
 };
@@ -73,6 +78,10 @@ struct NelderMeadResult {
   int evaluations = 0;  ///< objective calls over all starts
   std::vector<StartResult> starts;
   std::vector<SimplexTraceRow> trace;
+  /// NelderMeadOptions::stop was set: the starts after the one it stopped did not run (a
+  /// start stopped before its first call is not in `starts`); u is empty if nothing was
+  /// evaluated.
+  bool stopped = false;
 };
 
 /// The starting centres: start s, coordinate i at ((s + i) mod K + 0.5) / K (K = starts), a
