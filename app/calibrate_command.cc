@@ -3,7 +3,9 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -47,6 +49,51 @@ struct CalibrateArgs {
   bool no_pictures = false;
   bool quiet = false;
 };
+
+// SIGINT / SIGTERM during the fit: the handler only stores (lock-free atomics are
+// async-signal-safe); the search checks the flag before each evaluation, then the outputs are
+// written, marked incomplete, and the exit code is 128 + the signal's number, the shell's
+// convention. A second signal while stopping ends the process at once (the default action).
+std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free);
+
+extern "C" void OnStopSignal(int sig) {
+  if (g_stop.exchange(true)) {
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);  // delivered once this handler returns
+    return;
+  }
+  g_signal.store(sig);
+  static constexpr char kMessage[] =
+      "\ncalibrate: stopping after the current evaluation (a second signal stops at once)\n";
+  (void)!write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+}
+
+// Installs OnStopSignal for SIGINT and SIGTERM while it lives.
+class StopSignals {
+ public:
+  StopSignals() {
+    struct sigaction sa {};
+    sa.sa_handler = OnStopSignal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_ {};
+};
+
+std::string SignalName(int sig) {
+  return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : core::StrCat("signal ", sig);
+}
 
 int RunCalibrate(const CalibrateArgs& a) {
   using core::SourceLocation;
@@ -93,6 +140,7 @@ int RunCalibrate(const CalibrateArgs& a) {
   o.refine = a.refine;
   o.threads = a.threads;
   o.point_to_plane = !a.point_to_point;
+  o.optimizer.stop = &g_stop;
   const bool tty = isatty(STDERR_FILENO);
   if (!a.quiet) {
     o.log = [](const std::string& s) { std::cerr << "calibrate: " << s << "\n"; };
@@ -133,9 +181,12 @@ int RunCalibrate(const CalibrateArgs& a) {
   // Quadratic: a linear fit first, then one start from its optimum (CalibrateQuadratic); the
   // scenes' loaders promote the mesh they load with the same numbering (PressSimulation checks
   // it node for node).
-  const calibration::CalibrationResult r = a.element_order == 2
-                                               ? calibration::CalibrateQuadratic(rec, o, &linear)
-                                               : calibration::Calibrate(rec, o);
+  const StopSignals stop_signals;
+  calibration::CalibrationResult r = a.element_order == 2
+                                         ? calibration::CalibrateQuadratic(rec, o, &linear)
+                                         : calibration::Calibrate(rec, o);
+  const int sig = g_signal.load();
+  if (!r.complete && sig != 0) r.stopped_by = SignalName(sig);
   if (!a.quiet && tty) std::cerr << "\n";
   calibration::WriteCalibrationOutputs(rec, o, r, out, !a.no_pictures);
   bool solved = true;
@@ -152,9 +203,11 @@ int RunCalibrate(const CalibrateArgs& a) {
                   linear.seconds, linear.evaluations, 1e3 * linear.seconds_per_evaluation,
                   values.c_str(), linear_nodes, rec.mesh.points.size());
     }
-    std::printf("calibrated %s in %.1f s (%d evaluations, %.1f ms each, %d threads)\n",
-                a.recording.c_str(), r.seconds, r.evaluations, 1e3 * r.seconds_per_evaluation,
-                r.threads);
+    std::printf("%s %s in %.1f s (%d evaluations, %.1f ms each, %d threads)%s\n",
+                r.complete ? "calibrated" : "stopped calibrating", a.recording.c_str(), r.seconds,
+                r.evaluations, 1e3 * r.seconds_per_evaluation, r.threads,
+                r.complete ? "" : core::StrCat(" by ", r.stopped_by, ": the best point so far")
+                                      .c_str());
     for (const auto& p : r.parameters) {
       // A parameter the data cannot pin down, or one at a search bound, says why.
       const std::string flag = !p.identifiable ? "  (NOT IDENTIFIABLE: " + p.note + ")"
@@ -166,6 +219,7 @@ int RunCalibrate(const CalibrateArgs& a) {
     std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
                 1e3 * r.rms_residual, 1e3 * r.noise_sigma, out.string().c_str());
   }
+  if (sig != 0) return 128 + sig;  // result.json says whether the fit had finished
   if (!solved) {
     std::cerr << "calibrate: error: the simulation did not converge at the optimum for some "
                  "frame (see result.json frames[].solver_status)\n";
@@ -182,6 +236,10 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
       "calibrate",
       "Fit scene fields (default: Young's modulus and Poisson's ratio) to a recording "
       "(spec/recording-v1.md) by Nelder-Mead on eq. (4) of Ficuciello et al.");
+  cmd->footer(
+      "Exit codes: 0 ok; 2 bad input; 3 the simulation did not converge at the optimum; 130 / "
+      "143 stopped by SIGINT / SIGTERM (the current evaluation finishes, then result.json says "
+      "\"complete\": false with the best point so far; a second signal stops at once).");
   cmd->add_option("recording", args->recording, "Recording directory")->required();
   cmd->add_option("--scene", args->scene,
                   "Template scene (default: the built-in calibration/data/press.xml)");

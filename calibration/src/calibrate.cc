@@ -335,7 +335,12 @@ CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& o
                                      CalibrationResult* linear, double step) {
   PLIANT_CHECK_INPUT(step > 0 && step < 1, core::SourceLocation{}, "CalibrateQuadratic: step = ",
                      step, " must be in (0, 1) (unit-cube units)");
-  const CalibrationResult first = Calibrate(recording, options);
+  CalibrationResult first = Calibrate(recording, options);
+  if (!first.complete) {  // stopped in the linear fit: that is the result
+    first.warnings.push_back("stopped in the linear pre-fit: the point is a linear fit's");
+    if (linear != nullptr) *linear = first;
+    return first;
+  }
   if (options.log)
     options.log(core::StrCat("linear fit: e = ", first.error, " m^2 after ", first.evaluations,
                              " evaluations, ", first.seconds,
@@ -573,6 +578,45 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                           result.optimizer.starts[s].basin_test_evaluations,
                           " of them hill-valley tests): stopped"));
   int evaluations = result.optimizer.evaluations;
+  auto warn_failures = [&] {
+    result.failed_evaluations = failed_evaluations;
+    if (failed_evaluations > 0) {
+      result.warnings.push_back(StrCat(failed_evaluations, " of ", evaluations,
+                                       " evaluations found no equilibrium in some frame and "
+                                       "counted as +huge (the first: ", first_failure, ")"));
+      Log(options, result.warnings.back());
+    }
+  };
+  const std::atomic<bool>* stop = options.optimizer.stop;
+  // Stopped: the best point evaluated so far, without uncertainty, frames or Hessian.
+  auto stopped = [&] {
+    result.complete = false;
+    result.stopped_by = "stop requested";
+    const Eigen::VectorXd& u = result.optimizer.u;
+    result.error = u.size() == dim ? result.optimizer.value
+                                   : std::numeric_limits<double>::quiet_NaN();
+    result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));
+    result.evaluations = evaluations;
+    result.warnings.push_back(StrCat("stopped after ", evaluations,
+                                     " evaluations: the best point so far, without uncertainty"));
+    Log(options, result.warnings.back());
+    warn_failures();
+    result.seconds = Seconds(t_start);
+    result.seconds_per_evaluation = Seconds(t_fit) / std::max(1, evaluations);
+    result.threads = pool.size();
+    for (int k = 0; k < dim; ++k) {
+      ParameterFit p;
+      p.parameter = fit[k];
+      p.value = u.size() == dim ? fit[k].FromUnit(u[k])
+                                : std::numeric_limits<double>::quiet_NaN();
+      p.sigma = p.relative_sigma = std::numeric_limits<double>::infinity();
+      p.identifiable = false;
+      p.note = "the calibration was stopped before its uncertainty";
+      result.parameters.push_back(p);
+    }
+    return result;
+  };
+  if (result.optimizer.stopped) return stopped();
 
   // 4b. The alignment again, on every frame at the first optimum's shapes, then a refit from
   // that optimum with the new alignment (one more start, a smaller simplex). kUnobserved moves
@@ -600,6 +644,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                               TrianglesSeen(boundary, last_loose[k]), options.refine);
       }
     };
+    if (stop != nullptr && stop->load()) return stopped();
     if (!rest_apart) add_loaded_frames();
     Eigen::Matrix<double, 6, Eigen::Dynamic> basis = Eigen::Matrix<double, 6, 6>::Identity();
     if (options.refine_alignment == AlignmentRefinementMode::kUnobserved) {
@@ -622,8 +667,10 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                           result.alignment_frame, "' cloud leaves undetermined (information "
                           "spectrum / largest: ", spectrum.transpose(), ")"));
     }
+    if (stop != nullptr && stop->load()) return stopped();
     if (basis.cols() > 0) {
       if (rest_apart) add_loaded_frames();
+      if (stop != nullptr && stop->load()) return stopped();
       std::vector<const SurfaceDistance*> surface_ptrs;
       for (const auto& sd : surfaces) surface_ptrs.push_back(&sd);
       const AlignmentRefinement ar =
@@ -657,10 +704,12 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
         row.evaluation += offset;
         result.optimizer.trace.push_back(row);
       }
+      result.optimizer.evaluations = evaluations;
+      if (second.starts.empty()) return stopped();  // before its first call: the first optimum
       result.optimizer.starts.push_back(second.starts.front());
       result.optimizer.u = second.u;
       result.optimizer.value = second.value;
-      result.optimizer.evaluations = evaluations;
+      if (second.stopped) return stopped();
     }
   }
   const Eigen::VectorXd u_best = result.optimizer.u;
@@ -670,7 +719,10 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   Eigen::VectorXd c = u_best;
   for (int i = 0; i < dim; ++i) c[i] = std::clamp(c[i], h, 1.0 - h);
   bool stencil_failed = false;  // a stencil point found no equilibrium: no curvature there
+  bool stencil_stopped = false;
   auto at = [&](int i, double di, int j, double dj) {
+    if (stop != nullptr && stop->load()) stencil_stopped = true;
+    if (stencil_stopped) return std::numeric_limits<double>::quiet_NaN();
     Eigen::VectorXd u = c;
     if (i >= 0) u[i] += di;
     if (j >= 0) u[j] += dj;
@@ -695,6 +747,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   for (int i = 0; i < dim; ++i)
     for (int j = 0; j < dim; ++j)
       hn(i, j) = hu(i, j) / (fit[i].NaturalPerUnit() * fit[j].NaturalPerUnit());
+  if (stencil_stopped || (stop != nullptr && stop->load())) return stopped();
   result.hessian = hn;
 
   // 6. The optimum again, for the residuals (and the warm state of the scenes).
@@ -702,13 +755,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));
   ++evaluations;
   result.evaluations = evaluations;
-  result.failed_evaluations = failed_evaluations;
-  if (failed_evaluations > 0) {
-    result.warnings.push_back(StrCat(failed_evaluations, " of ", evaluations,
-                                     " evaluations found no equilibrium in some frame and "
-                                     "counted as +huge (the first: ", first_failure, ")"));
-    Log(options, result.warnings.back());
-  }
+  warn_failures();
   result.seconds = Seconds(t_start);
   result.seconds_per_evaluation = Seconds(t_fit) / evaluations;
   result.threads = pool.size();
@@ -978,6 +1025,8 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                       {"residual_count", r.residual_count},
                       {"formula", "Cov = sigma^2 / N (H / 2)^-1"}};
   j["warnings"] = r.warnings;
+  j["complete"] = r.complete;
+  if (!r.complete) j["stopped_by"] = r.stopped_by;
   // result.json is written last (below): its presence means every other output is complete.
 
   core::AtomicOutputFile trace((dir / "trace.csv").string(), /*binary=*/false);
@@ -996,6 +1045,10 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   trace.Commit();
   WriteConvergencePlot(r.optimizer.trace, static_cast<int>(r.optimizer.starts.size()),
                        dir / "convergence.png");
+  if (!r.complete) {  // no shapes at an optimum to draw or hand over
+    core::WriteFileAtomically((dir / "result.json").string(), j.dump(1) + "\n");
+    return;
+  }
 
   // calibrated.xml: the template with the fitted values and this recording's mesh and table.
   const std::string template_xml = options.template_xml.empty()

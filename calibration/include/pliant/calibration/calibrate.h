@@ -68,6 +68,9 @@ struct CalibrationOptions {
   /// to the simulated surface. false: the paper's point-to-point distances between the point
   /// sets (with refine = 1, eq. (4) exactly).
   bool point_to_plane = true;
+  /// optimizer.stop (may be null) stops the whole calibration: it is checked before every
+  /// evaluation (each frame's solve then in progress finishes), and the result is not complete
+  /// (CalibrationResult::complete).
   NelderMeadOptions optimizer;
   CloudFilterOptions filter;
   IcpOptions icp;
@@ -148,6 +151,11 @@ struct CalibrationResult {
   Eigen::MatrixXd covariance;  ///< natural coordinates
   int residual_count = 0;      ///< N of the covariance formula
   std::vector<std::string> warnings;
+  /// false: stopped (CalibrationOptions::optimizer.stop) before the end. `parameters` then hold
+  /// the best point evaluated so far (NaN if none; sigma inf, not identifiable) and `error` its
+  /// e; there are no frames, Hessian or covariance.
+  bool complete = true;
+  std::string stopped_by;  ///< why it is not complete, for result.json (the caller may name it)
 };
 
 /// Fits with quadratic (10-node) tetrahedra on the recording's mesh: replaces recording.mesh by
@@ -175,7 +183,9 @@ CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& o
 CalibrationResult Calibrate(const Recording& recording, const CalibrationOptions& options);
 
 /// Writes result.json, trace.csv, convergence.png, frame-<name>.png (if `pictures`) and
-/// calibrated.xml into `dir` (created).
+/// calibrated.xml into `dir` (created), each atomically, result.json last. Of a result that is
+/// not complete, only result.json, trace.csv and convergence.png (the others need the shapes at
+/// the optimum; those already in `dir` are left as they are).
 void WriteCalibrationOutputs(const Recording& recording, const CalibrationOptions& options,
                              const CalibrationResult& result, const std::filesystem::path& dir,
                              bool pictures = true);
