@@ -1,14 +1,22 @@
 // `pliant calibrate` as a user runs it: exit codes, messages and outputs (the built binary).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
+#include <chrono>
+#include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "pliant/calibration/synth.h"
 #include "pliant/fem/mesh_io.h"
@@ -65,6 +73,8 @@ TEST(CalibrateCommand, WritesEveryOutput) {
     EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
   std::ifstream in(out / "result.json");
   const auto j = nlohmann::json::parse(in);
+  EXPECT_TRUE(j["complete"].get<bool>());
+  EXPECT_FALSE(j.contains("stopped_by"));
   EXPECT_EQ(j["parameters"].size(), 2u);
   EXPECT_GT(j["evaluations"].get<int>(), 12);  // the start, the Hessian and the optimum again
   EXPECT_GT(j["noise_sigma_m"].get<double>(), 0.0);
@@ -136,6 +146,114 @@ TEST(CalibrateCommand, QuadraticElementsRefineTheLinearFit) {
   while (std::getline(csv, line))
     if (std::stoi(line.substr(0, line.find(','))) >= vertices) ++mid_edge;
   EXPECT_GT(mid_edge, 0);
+}
+
+// Starts `pliant args...` with stdout and stderr to `log`; returns its pid (-1: not started).
+pid_t SpawnPliant(const std::vector<std::string>& args, const std::filesystem::path& log) {
+  std::vector<std::string> words = {std::string(PLIANT_BINARY_DIR) + "/bin/pliant"};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t files;
+  posix_spawn_file_actions_init(&files);
+  posix_spawn_file_actions_addopen(&files, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&files, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &files, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&files);
+  return rc == 0 ? pid : -1;
+}
+
+std::string ReadText(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Waits (polling, up to `timeout`) until the child exits; its wait status, or -1 on timeout.
+int WaitFor(pid_t pid, std::chrono::seconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid) return status;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return -1;
+}
+
+// A signal during the fit: once some evaluations are done (the 20th's progress line), SIGINT or
+// SIGTERM stops the run after its current evaluation with 128 + the signal's number, and the
+// result.json it writes is whole, marked incomplete, with the best point so far inside the
+// bounds; no temporary file is left. The run asked for (50 starts, each to a 1e-12 step) is
+// thousands of evaluations: the signal comes in the middle of it, however fast the machine.
+void ExpectStopsCleanlyOn(int sig, const std::string& name) {
+  const auto out = kTmp / ("out-" + name);
+  const auto log = kTmp / ("log-" + name + ".txt");
+  std::filesystem::remove_all(out);
+  std::filesystem::create_directories(kTmp);
+  const pid_t pid = SpawnPliant(
+      {"calibrate", SmallRecording().string(), "--out", out.string(), "--starts", "50",
+       "--max-evals", "100000", "--merge-radius", "0", "--basin-radius", "0", "--xtol", "1e-12",
+       "--ftol", "0", "--no-pictures", "--set", "object/spread.radius=0"},
+      log);
+  ASSERT_GT(pid, 0) << "cannot start pliant";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  bool evaluating = false;
+  int status = -1;
+  while (!evaluating && std::chrono::steady_clock::now() < deadline) {
+    evaluating = ReadText(log).find("evaluation 20 ") != std::string::npos;
+    if (!evaluating && waitpid(pid, &status, WNOHANG) == pid) break;  // ended before
+    if (!evaluating) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  if (!evaluating) {
+    if (status == -1) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+    }
+    FAIL() << "no 20th evaluation within 120 s:\n" << ReadText(log);
+  }
+  ASSERT_EQ(kill(pid, sig), 0);
+  status = WaitFor(pid, std::chrono::seconds(120));
+  if (status == -1) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    FAIL() << "still running 120 s after " << name << ":\n" << ReadText(log);
+  }
+  const std::string text = ReadText(log);
+  ASSERT_TRUE(WIFEXITED(status)) << text;
+  EXPECT_EQ(WEXITSTATUS(status), 128 + sig) << text;
+  EXPECT_NE(text.find("stopped calibrating"), std::string::npos) << text;
+  std::ifstream in(out / "result.json");
+  const auto j = nlohmann::json::parse(in);  // throws (fails) if not whole
+  EXPECT_FALSE(j["complete"].get<bool>());
+  EXPECT_EQ(j["stopped_by"].get<std::string>(), name);
+  EXPECT_GE(j["evaluations"].get<int>(), 20);
+  ASSERT_TRUE(j["error_m2"].is_number()) << j["error_m2"];
+  EXPECT_TRUE(std::isfinite(j["error_m2"].get<double>()));
+  EXPECT_LT(j["error_m2"].get<double>(), 1e-3);  // some evaluation found an equilibrium
+  ASSERT_EQ(j["parameters"].size(), 2u);
+  for (const auto& p : j["parameters"]) {
+    ASSERT_TRUE(p["value"].is_number()) << p.dump();
+    const double v = p["value"].get<double>();
+    EXPECT_TRUE(std::isfinite(v)) << p.dump();
+    EXPECT_GE(v, p["lower"].get<double>()) << p.dump();
+    EXPECT_LE(v, p["upper"].get<double>()) << p.dump();
+    EXPECT_FALSE(p["identifiable"].get<bool>()) << p.dump();
+  }
+  EXPECT_TRUE(std::filesystem::is_regular_file(out / "trace.csv"));
+  for (const auto& e : std::filesystem::directory_iterator(out))
+    EXPECT_NE(e.path().filename().string().front(), '.') << "left behind: " << e.path();
+}
+
+TEST(CalibrateCommand, SigintStopsWithTheBestPointSoFarAndExits130) {
+  ExpectStopsCleanlyOn(SIGINT, "SIGINT");
+}
+
+TEST(CalibrateCommand, SigtermStopsWithTheBestPointSoFarAndExits143) {
+  ExpectStopsCleanlyOn(SIGTERM, "SIGTERM");
 }
 
 TEST(CalibrateCommand, BadInputExitsWithTwoAndSaysWhy) {

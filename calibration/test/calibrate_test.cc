@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -216,6 +217,39 @@ TEST(Calibrate, EvaluationsWithoutEquilibriumAreCountedAndWarned) {
 // The frames are solved on several threads (each with its own scene and renderer) and their
 // errors summed in frame order, with OpenBLAS single-threaded throughout: the thread count
 // must not change a single bit of the result, nor the evaluation sequence.
+// A stop request (a signal handler's flag) ends the fit before the next evaluation: the best
+// point so far without uncertainty, and only the outputs that need no shapes at an optimum.
+TEST(Calibrate, AStopRequestGivesTheBestPointSoFar) {
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "stopped";
+  const Recording rec = MakeRecording(dir, Truth{});
+  std::atomic<bool> stop{false};
+  CalibrationOptions o;
+  o.optimizer.stop = &stop;
+  o.on_evaluation = [&](int, int evaluation, double, double) {
+    if (evaluation == 5) stop = true;
+  };
+  const CalibrationResult r = Calibrate(rec, o);
+  EXPECT_FALSE(r.complete);
+  EXPECT_EQ(r.evaluations, 5);
+  EXPECT_EQ(r.error, r.optimizer.value);
+  EXPECT_TRUE(r.frames.empty());
+  ASSERT_EQ(r.parameters.size(), 2u);
+  for (const auto& p : r.parameters) {
+    EXPECT_FALSE(p.identifiable);
+    EXPECT_GE(p.value, p.parameter.lower);
+    EXPECT_LE(p.value, p.parameter.upper);
+  }
+  const auto out = dir / "out";
+  std::filesystem::remove_all(out);
+  WriteCalibrationOutputs(rec, o, r, out);
+  std::ifstream in(out / "result.json");
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_FALSE(j["complete"].get<bool>());
+  EXPECT_EQ(j["stopped_by"].get<std::string>(), "stop requested");
+  EXPECT_TRUE(std::filesystem::is_regular_file(out / "trace.csv"));
+  EXPECT_FALSE(std::filesystem::exists(out / "calibrated.xml"));
+}
+
 TEST(Calibrate, TheThreadCountDoesNotChangeTheResult) {
   Truth truth;
   truth.misregistration = Eigen::Translation3d(0.001, 0.0005, 0) *
