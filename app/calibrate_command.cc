@@ -88,7 +88,8 @@ class StopSignals {
   StopSignals& operator=(const StopSignals&) = delete;
 
  private:
-  struct sigaction old_int_ {}, old_term_ {};
+  struct sigaction old_int_ = {};
+  struct sigaction old_term_ = {};
 };
 
 std::string SignalName(int sig) {
@@ -203,11 +204,11 @@ int RunCalibrate(const CalibrateArgs& a) {
                   linear.seconds, linear.evaluations, 1e3 * linear.seconds_per_evaluation,
                   values.c_str(), linear_nodes, rec.mesh.points.size());
     }
-    std::printf("%s %s in %.1f s (%d evaluations, %.1f ms each, %d threads)%s\n",
-                r.complete ? "calibrated" : "stopped calibrating", a.recording.c_str(), r.seconds,
-                r.evaluations, 1e3 * r.seconds_per_evaluation, r.threads,
-                r.complete ? "" : core::StrCat(" by ", r.stopped_by, ": the best point so far")
-                                      .c_str());
+    std::printf(
+        "%s %s in %.1f s (%d evaluations, %.1f ms each, %d threads)%s\n",
+        r.complete ? "calibrated" : "stopped calibrating", a.recording.c_str(), r.seconds,
+        r.evaluations, 1e3 * r.seconds_per_evaluation, r.threads,
+        r.complete ? "" : core::StrCat(" by ", r.stopped_by, ": the best point so far").c_str());
     for (const auto& p : r.parameters) {
       // A parameter the data cannot pin down, or one at a search bound, says why.
       const std::string flag = !p.identifiable ? "  (NOT IDENTIFIABLE: " + p.note + ")"

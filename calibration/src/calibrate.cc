@@ -593,8 +593,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     result.complete = false;
     result.stopped_by = "stop requested";
     const Eigen::VectorXd& u = result.optimizer.u;
-    result.error = u.size() == dim ? result.optimizer.value
-                                   : std::numeric_limits<double>::quiet_NaN();
+    result.error =
+        u.size() == dim ? result.optimizer.value : std::numeric_limits<double>::quiet_NaN();
     result.rms_residual = std::sqrt(std::max(0.0, result.error) / (1 + options.alpha));
     result.evaluations = evaluations;
     result.warnings.push_back(StrCat("stopped after ", evaluations,
