@@ -1,22 +1,37 @@
-# libFuzzer target for the XML scene loader (clang only): -DPLIANT_BUILD_FUZZERS=ON.
+# libFuzzer targets (clang only): -DPLIANT_BUILD_FUZZERS=ON, as the 'asan' preset sets. Each
+# target is listed in targets.txt with its seed corpus, which scripts/test.sh (a few seconds
+# each) and scripts/fuzz.sh (long runs) read.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-  message(FATAL_ERROR "PLIANT_BUILD_FUZZERS needs clang (use the 'fuzz' preset)")
+  message(FATAL_ERROR "PLIANT_BUILD_FUZZERS needs clang (use the 'asan' preset)")
 endif()
-add_executable(scene_loader_fuzz scene_loader_fuzz.cc)
-target_compile_features(scene_loader_fuzz PRIVATE cxx_std_20)
-target_link_libraries(scene_loader_fuzz PRIVATE pliant::core)
-target_compile_options(scene_loader_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(scene_loader_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-# The library under test is instrumented too, so coverage guides the fuzzer into it.
-target_compile_options(pliant_core PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-target_link_options(pliant_core PRIVATE -fsanitize=address,undefined)
 
-# The PLY reader of recordings, built from its source file so that neither PCL nor the rest of
-# the calibration module has to be compiled with the fuzzer's instrumentation.
-add_executable(ply_reader_fuzz ply_reader_fuzz.cc "${PROJECT_SOURCE_DIR}/calibration/src/ply.cc")
-target_compile_features(ply_reader_fuzz PRIVATE cxx_std_20)
-target_include_directories(ply_reader_fuzz PRIVATE "${PROJECT_SOURCE_DIR}/calibration/include"
-  "${PROJECT_SOURCE_DIR}/fem/include")
-target_link_libraries(ply_reader_fuzz PRIVATE pliant::core Eigen3::Eigen)
-target_compile_options(ply_reader_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
-target_link_options(ply_reader_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+# The libraries under test are instrumented for coverage, so it guides the fuzzer into them.
+foreach(lib pliant_core pliant_fem pliant_inverse pliant_hand pliant_calibration)
+  if(TARGET ${lib})
+    target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+    target_link_options(${lib} PRIVATE -fsanitize=address,undefined)
+  endif()
+endforeach()
+
+function(pliant_add_fuzzer name)
+  add_executable(${name} ${name}.cc)
+  target_compile_features(${name} PRIVATE cxx_std_20)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_compile_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+endfunction()
+
+pliant_add_fuzzer(scene_loader_fuzz pliant::core)
+pliant_add_fuzzer(state_json_fuzz pliant::core)
+pliant_add_fuzzer(gmsh_mesh_fuzz pliant::fem)
+pliant_add_fuzzer(vtk_mesh_fuzz pliant::fem)
+if(TARGET pliant_inverse)
+  pliant_add_fuzzer(trajectory_csv_fuzz pliant::inverse)
+endif()
+if(TARGET pliant_hand)
+  pliant_add_fuzzer(urdf_fuzz pliant::hand)
+endif()
+if(TARGET pliant_calibration)
+  pliant_add_fuzzer(ply_reader_fuzz pliant::calibration)
+  pliant_add_fuzzer(recording_fuzz pliant::calibration)
+endif()
