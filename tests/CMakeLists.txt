@@ -49,3 +49,7 @@ add_test(NAME install_out_of_tree_plugin
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree_plugin.sh ${CMAKE_BINARY_DIR}
     ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/out-of-tree)
 set_tests_properties(install_out_of_tree_plugin PROPERTIES LABELS slow TIMEOUT 900)
+
+# No file of the build, the tests, the scripts or the scenes names a path outside the repository.
+add_test(NAME self_contained COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/self_contained.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(self_contained PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

@@ -27,6 +27,7 @@ if(BUILD_TESTING)
   target_compile_definitions(example_harmonic_oscillator_test PRIVATE
     EXAMPLE_PLUGIN_DIR="$<TARGET_FILE_DIR:pliant_example>")
   add_dependencies(example_harmonic_oscillator_test pliant_example)
-  gtest_discover_tests(example_harmonic_oscillator_test PROPERTIES LABELS unit
+  gtest_discover_tests(example_harmonic_oscillator_test
+    TEST_PREFIX "example_harmonic_oscillator_test." PROPERTIES LABELS unit
     DISCOVERY_TIMEOUT 60)
 endif()

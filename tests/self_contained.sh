@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Fails when the build, a test, a benchmark, a script or a scene names a path outside the
+# repository: a plain clone has nothing beside it, so such a path works only on machines that
+# happen to have it. Usage: self_contained.sh SOURCE_DIR
+set -euo pipefail
+cd "$1"
+if ! git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
+  echo "self_contained: skipped: $1 is not a git checkout, so its files cannot be listed"
+  exit 77
+fi
+pattern='\.\./shared|/work/|PLIANT_SHARED|"shared/'
+hits=$(git ls-files --cached --others --exclude-standard -- CMakeLists.txt CMakePresets.json '*.cmake' '*/CMakeLists.txt' scripts scenes \
+    tests app '*/src/*' '*/include/*' '*/test/*' '*/bench/*' ':!tests/self_contained.sh' 2>/dev/null |
+  xargs -r grep -nIE "$pattern" 2>/dev/null || true)
+if [ -n "$hits" ]; then
+  echo "self_contained: these lines name a path outside the repository; copy what they need"
+  echo "into the project (e.g. calibration/data/, tests/reference/) and point them there:"
+  echo "$hits"
+  exit 1
+fi
+echo "self_contained: no path outside the repository in the build, tests, scripts or scenes"
