@@ -16,6 +16,7 @@ for l in "${lines[@]}"; do names+=("$(awk '{print $1}' <<<"$l")"); done
 cmake --preset asan >/dev/null || exit 2
 cmake --build --preset asan -j "$(nproc)" --target "${names[@]}" || exit 2
 mkdir -p build/logs
+export LSAN_OPTIONS="suppressions=$PWD/tests/sanitize/lsan.supp:print_suppressions=0"
 rc=0
 printf '%-22s %12s %8s %8s %8s  %s\n' target executions corpus cov ft result
 for l in "${lines[@]}"; do

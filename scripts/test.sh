@@ -136,6 +136,7 @@ asan_build() {
 asan_tests() { sanitized_ctest asan tests/sanitize/asan.txt build/logs/asan.log; }
 fuzz_run() {
   local seconds=${PLIANT_FUZZ_SECONDS:-5} rc=0 name corpus max_len work log
+  export LSAN_OPTIONS="suppressions=$PWD/tests/sanitize/lsan.supp:print_suppressions=0"
   while read -r name corpus max_len; do
     work=build/asan/fuzz-corpus/$name log=build/logs/fuzz-$name.log
     mkdir -p "$work" "build/asan/fuzz-artifacts/$name"
