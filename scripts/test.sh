@@ -3,7 +3,7 @@
 #   ci     optimised with assertions (gcc): every ctest test (unit, scene, regression, slow),
 #          then each benchmark once, briefly, so none can rot;
 #   asan   AddressSanitizer + UBSan with libFuzzer (clang): a fixed subset of every module's
-#          tests (tests/sanitize/asan.txt), then a few seconds of each fuzz target;
+#          tests (tests/sanitize/asan.txt), then 20000 inputs of each fuzz target;
 #   tsan   ThreadSanitizer (gcc): the tests that run threads (tests/sanitize/tsan.txt).
 # Every stage runs even when an earlier one failed; one summary of all stages closes the run,
 # and the exit code is non-zero if any stage failed. `.ci/run` calls exactly this.
@@ -13,7 +13,8 @@
 #                            so a test that reads a path outside the repository fails (CI sets it)
 #   PLIANT_SKIP_ASAN=1, PLIANT_SKIP_TSAN=1, PLIANT_SKIP_FUZZ=1, PLIANT_SKIP_BENCH=1
 #                            leave a stage out locally (CI runs them all)
-#   PLIANT_FUZZ_SECONDS=N    seconds per fuzz target (default 5; scripts/fuzz.sh for long runs)
+#   PLIANT_FUZZ_RUNS=N       inputs per fuzz target, seed 1 (default 20000, a few seconds each;
+#                            scripts/fuzz.sh for long runs)
 set -uo pipefail
 cd "$(dirname "$0")/.."
 
@@ -135,12 +136,14 @@ asan_build() {
 }
 asan_tests() { sanitized_ctest asan tests/sanitize/asan.txt build/logs/asan.log; }
 fuzz_run() {
-  local seconds=${PLIANT_FUZZ_SECONDS:-5} rc=0 name corpus max_len work log
+  # A fixed seed and count of inputs, so that CI replays the same inputs on every run (a
+  # time limit would make what it finds depend on the machine's speed).
+  local runs=${PLIANT_FUZZ_RUNS:-20000} rc=0 name corpus max_len work log
   export LSAN_OPTIONS="suppressions=$PWD/tests/sanitize/lsan.supp:print_suppressions=0"
   while read -r name corpus max_len; do
     work=build/asan/fuzz-corpus/$name log=build/logs/fuzz-$name.log
     mkdir -p "$work" "build/asan/fuzz-artifacts/$name"
-    if build/asan/bin/"$name" -max_total_time="$seconds" -max_len="$max_len" -timeout=10 \
+    if build/asan/bin/"$name" -seed=1 -runs="$runs" -max_total_time=120 -max_len="$max_len" -timeout=10 \
         -rss_limit_mb=2048 -artifact_prefix="build/asan/fuzz-artifacts/$name/" \
         "$work" "tests/fuzz/$corpus" >"$log" 2>&1; then
       echo "-- $name: $(grep -E '^#[0-9]+' "$log" | tail -n1)"
