@@ -8,9 +8,11 @@ if ! git rev-parse --is-inside-work-tree >/dev/null 2>&1; then
   echo "self_contained: skipped: $1 is not a git checkout, so its files cannot be listed"
   exit 77
 fi
-pattern='\.\./shared|/work/|PLIANT_SHARED|"shared/'
+# The pattern is assembled from pieces so that this file does not match itself.
+folder=shared root=work
+pattern="\\.\\./${folder}|/${root}/|PLIANT_${folder^^}|\"${folder}/"
 hits=$(git ls-files --cached --others --exclude-standard -- CMakeLists.txt CMakePresets.json '*.cmake' '*/CMakeLists.txt' scripts scenes \
-    tests app '*/src/*' '*/include/*' '*/test/*' '*/bench/*' ':!tests/self_contained.sh' 2>/dev/null |
+    tests app '*/src/*' '*/include/*' '*/test/*' '*/bench/*' 2>/dev/null |
   xargs -r grep -nIE "$pattern" 2>/dev/null || true)
 if [ -n "$hits" ]; then
   echo "self_contained: these lines name a path outside the repository; copy what they need"
