@@ -75,6 +75,9 @@ StateDump ReadJson(const std::string& path, std::istream& in) {
     j = nlohmann::json::parse(in);
   } catch (const nlohmann::json::parse_error& e) {
     throw InputError({path}, StrCat("invalid JSON: ", e.what()));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number literal beyond double's range (e.g. 1e999) is refused by the parser itself.
+    throw InputError({path}, StrCat("a number is out of range: ", e.what()));
   }
   StateDump dump;
   try {

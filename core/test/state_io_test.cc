@@ -64,6 +64,23 @@ TEST(StateIoTest, MalformedFilesNameFileAndLine) {
   EXPECT_THROW(WriteStateDump(Sample(), "/tmp/x.txt"), InputError);
 }
 
+// A number literal beyond double's range makes the JSON parser throw out_of_range, not
+// parse_error; the reader refuses it as bad input instead of terminating (found by
+// state_json_fuzz).
+TEST(StateIoTest, NumberOutOfRangeIsBadInput) {
+  const std::string json = (fs::path(::testing::TempDir()) / "overflow.json").string();
+  std::ofstream(json) << "{\"format\": \"pliant-state-v1\", \"frames\": [{\"step\": 1, "
+                         "\"time\": 0.1, \"states\": {\"/a\": [[0.05729e9348, 0, 0]]}}]}";
+  try {
+    ReadStateDump(json);
+    FAIL() << "an out-of-range number was accepted";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind(json + ": error: a number is out of range: ", 0), 0u) << what;
+    EXPECT_NE(what.find("0.05729e9348"), std::string::npos) << what;
+  }
+}
+
 TEST(StateIoTest, CaptureTakesEveryStateContainer) {
   testing::RegisterTestComponents();
   auto scene = Scene::LoadString("<Node><Recorder name='a'/><Node name='n'><Recorder name='b'/>"
