@@ -113,7 +113,7 @@ group ci ci_build "tests:ci_tests:" "benchmarks once:ci_bench:PLIANT_SKIP_BENCH"
 list_entries() { grep -vE '^\s*(#|$|exclude )' "$1" | awk '{print $1}'; }
 list_targets() { list_entries "$1" | cut -d. -f1 | sort -u; }
 list_regex() {
-  echo "^($(list_entries "$1" | sed -E 's/^([^.]+)$/\1./; s/^([^.]+)\.(.+)$/\1.\2$/; s/\./\\./g; s/\\.$/\\./' | paste -sd'|'))"
+  echo "^($(list_entries "$1" | sed -E 's/^([^.]+)$/\1./; s/^([^.]+)\.(.+)$/\1.\2$/; s/\./\\./g' | paste -sd'|'))"
 }
 list_exclude() { grep -E '^exclude ' "$1" | awk '{print $2}' | paste -sd'|'; }
 # sanitized_ctest PRESET LIST LOG: runs the listed executables' tests under that preset.
