@@ -20,8 +20,6 @@
 #include "pliant/fem/static_newton.h"
 #include "pliant/render/camera.h"
 #include "pliant/render/depth_cloud.h"
-#include "pliant/render/renderer.h"
-#include "pliant/render/scene.h"
 #include "recording_json_lines.h"
 
 namespace pliant::calibration {
@@ -100,13 +98,122 @@ render::Vertices ToVertices(const Eigen::VectorXd& x) {
 
 }  // namespace
 
+VirtualCamera CameraOf(const SynthOptions& o) {
+  VirtualCamera c;
+  c.distance = o.camera_distance;
+  c.elevation_deg = o.elevation_deg;
+  c.azimuth_deg = o.azimuth_deg;
+  c.noise_at_0_6m = o.noise_at_0_6m;
+  c.noise_floor = o.noise_floor;
+  c.quantisation = o.quantisation;
+  c.outlier_fraction = o.outlier_fraction;
+  c.table_margin = o.table_margin;
+  c.stride = o.stride;
+  return c;
+}
+
+namespace {
+
+render::Camera LookAtTarget(const VirtualCamera& c, const Vec3& target) {
+  const double el = c.elevation_deg * M_PI / 180, az = c.azimuth_deg * M_PI / 180;
+  const Vec3 eye = target + c.distance * Vec3(std::cos(el) * std::cos(az),
+                                              std::cos(el) * std::sin(az), std::sin(el));
+  render::Intrinsics intr;
+  intr.fx = intr.fy = 525.0;
+  intr.cx = 319.5;
+  intr.cy = 239.5;
+  intr.width = 640;
+  intr.height = 480;
+  return render::Camera::LookAt(intr, eye, target);
+}
+
+}  // namespace
+
+CameraInfo PlaceVirtualCamera(const VirtualCamera& c, const Vec3& target) {
+  const render::Camera camera = LookAtTarget(c, target);
+  const render::Intrinsics& intr = camera.intrinsics();
+  CameraInfo cam;
+  cam.width = intr.width;
+  cam.height = intr.height;
+  cam.fx = intr.fx;
+  cam.fy = intr.fy;
+  cam.cx = intr.cx;
+  cam.cy = intr.cy;
+  cam.X_WC = camera.X_WC();
+  return cam;
+}
+
+Eigen::Isometry3d DrawMisregistration(double millimetres, double degrees, SynthRandom* random) {
+  SynthRandom& r = *random;
+  const Vec3 axis = Vec3(r.Gauss(), r.Gauss(), r.Gauss()).normalized();
+  const Vec3 dir = Vec3(r.Gauss(), r.Gauss(), r.Gauss()).normalized();
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = Eigen::AngleAxisd(degrees * M_PI / 180, axis).toRotationMatrix();
+  X.translation() = dir * millimetres * 1e-3;
+  return X;
+}
+
+CloudCounts RenderNoisyCloud(const VirtualCamera& c, const Vec3& target,
+                             const render::Vertices& vertices, const render::Triangles& triangles,
+                             const Eigen::AlignedBox3d& rest_box,
+                             const Eigen::Isometry3d& X_cloud_world, SynthRandom* random,
+                             render::Renderer* renderer, std::vector<Vec3>* cloud) {
+  SynthRandom& rng = *random;
+  const double z0 = rest_box.min().z();
+  const render::Camera camera = LookAtTarget(c, target);
+  render::Scene scene;
+  render::SupportPlane table;
+  table.point_W = Vec3(target.x(), target.y(), z0);
+  table.half_size = 0.5;
+  scene.planes.push_back(table);
+  scene.surfaces.emplace_back(vertices, triangles);
+  const double k = c.noise_at_0_6m / (0.6 * 0.6);
+  const Eigen::AlignedBox2d footprint(
+      rest_box.min().head<2>() - Eigen::Vector2d::Constant(c.table_margin),
+      rest_box.max().head<2>() + Eigen::Vector2d::Constant(c.table_margin));
+
+  render::DepthImage depth = renderer->RenderDepth(scene, camera);
+  const render::DepthImage clean = depth;
+  std::vector<char> is_outlier(depth.metres.size(), 0);
+  for (std::size_t p = 0; p < depth.metres.size(); ++p) {
+    double z = depth.metres[p];
+    if (z <= 0) continue;
+    z += (k * z * z + c.noise_floor) * rng.Gauss();
+    if (c.quantisation > 0) z = c.quantisation * std::round(z / c.quantisation);
+    if (rng.Uniform() < c.outlier_fraction) {
+      z += (rng.Uniform() < 0.5 ? -1 : 1) * (0.01 + 0.07 * rng.Uniform());
+      is_outlier[p] = 1;
+    }
+    depth.metres[p] = static_cast<float>(std::max(z, 0.05));
+  }
+  const render::Vertices noisy = render::DepthToPoints(depth, camera, true, c.stride);
+  const render::Vertices exact = render::DepthToPoints(clean, camera, true, c.stride);
+  // Pixel order is the same in both (same mask, row-major, same stride).
+  std::vector<std::size_t> pixel;
+  for (int j = 0; j < depth.height; j += c.stride)
+    for (int i = 0; i < depth.width; i += c.stride)
+      if (clean.at(i, j) > 0) pixel.push_back(static_cast<std::size_t>(j) * depth.width + i);
+  PLIANT_ASSERT(pixel.size() == static_cast<std::size_t>(exact.rows()));
+  CloudCounts counts;
+  const std::size_t before = cloud->size();
+  for (Eigen::Index r = 0; r < exact.rows(); ++r) {
+    const Vec3 p_true = exact.row(r).transpose();
+    const bool on_object = p_true.z() > z0 + 1e-4;
+    if (!on_object && !footprint.contains(p_true.head<2>())) continue;
+    cloud->push_back(X_cloud_world * Vec3(noisy.row(r).transpose()));
+    counts.object_points += on_object;
+    counts.table_points += !on_object;
+    counts.outliers += is_outlier[pixel[r]];
+  }
+  counts.points = static_cast<int>(cloud->size() - before);
+  return counts;
+}
+
 SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   ValidateSynthOptions(o, {"synth options"});
   SynthResult result;
   result.options = o;
-  std::mt19937_64 rng(o.seed);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  SynthRandom rng(o.seed);
 
   // Mesh.
   fem::TetMesh mesh;
@@ -157,40 +264,16 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   double total_mass = 0;
   for (int i = 0; i < body.num_nodes(); ++i) total_mass += body.mass()(3 * i);
 
-  // Camera and scene.
-  const double el = o.elevation_deg * M_PI / 180, az = o.azimuth_deg * M_PI / 180;
-  const Vec3 eye = centre + o.camera_distance *
-                                Vec3(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az),
-                                     std::sin(el));
-  render::Intrinsics intr;
-  intr.fx = intr.fy = 525.0;
-  intr.cx = 319.5;
-  intr.cy = 239.5;
-  intr.width = 640;
-  intr.height = 480;
-  const render::Camera camera = render::Camera::LookAt(intr, eye, centre);
+  // Camera: the boundary surface of the simulated mesh, drawn with the table.
+  const VirtualCamera camera = CameraOf(o);
   const std::vector<fem::Triangle> surface = fem::SurfaceTriangles(sim_mesh);
   render::Triangles tris(surface.size(), 3);
   for (std::size_t i = 0; i < surface.size(); ++i)
     tris.row(i) << surface[i][0], surface[i][1], surface[i][2];
   render::Renderer renderer;
-  render::Scene scene;
-  render::SupportPlane table;
-  table.point_W = Vec3(centre.x(), centre.y(), z0);
-  table.half_size = 0.5;
-  scene.planes.push_back(table);
-  scene.surfaces.emplace_back(ToVertices(state.x), tris);
 
   // Misregistration, one per recording.
-  const Vec3 axis = Vec3(gauss(rng), gauss(rng), gauss(rng)).normalized();
-  const Vec3 dir = Vec3(gauss(rng), gauss(rng), gauss(rng)).normalized();
-  result.X_cloud_world.linear() =
-      Eigen::AngleAxisd(o.misregistration_deg * M_PI / 180, axis).toRotationMatrix();
-  result.X_cloud_world.translation() = dir * o.misregistration_mm * 1e-3;
-
-  const double k = o.noise_at_0_6m / (0.6 * 0.6);
-  const Eigen::AlignedBox2d footprint(box.min().head<2>() - Eigen::Vector2d::Constant(o.table_margin),
-                                      box.max().head<2>() + Eigen::Vector2d::Constant(o.table_margin));
+  result.X_cloud_world = DrawMisregistration(o.misregistration_mm, o.misregistration_deg, &rng);
 
   Recording& rec = result.recording;
   rec.description = StrCat("pliant synth: E = ", o.young_modulus, " Pa, nu = ", o.poisson_ratio,
@@ -198,22 +281,14 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   rec.mesh = mesh;
   rec.gravity = g;
   rec.support = Support{Vec3(centre.x(), centre.y(), z0), Vec3::UnitZ()};
-  CameraInfo cam;
-  cam.width = intr.width;
-  cam.height = intr.height;
-  cam.fx = intr.fx;
-  cam.fy = intr.fy;
-  cam.cx = intr.cx;
-  cam.cy = intr.cy;
-  cam.X_WC = camera.X_WC();
-  rec.camera = cam;
+  rec.camera = PlaceVirtualCamera(camera, centre);
 
   // Markers: random boundary vertices of the recording's mesh.
   const std::vector<int> vertices = fem::BoundaryVertices(fem::ExtractBoundary(mesh).triangles);
   std::vector<int> marker_nodes;
   for (int m = 0; m < o.markers && !vertices.empty(); ++m) {
     const std::size_t pick =
-        static_cast<std::size_t>(uniform(rng) * vertices.size()) % vertices.size();
+        static_cast<std::size_t>(rng.Uniform() * vertices.size()) % vertices.size();
     marker_nodes.push_back(vertices[pick]);
   }
 
@@ -250,42 +325,16 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
     result.positions.push_back(state.x);
 
     // Depth image of this equilibrium, then the camera's noise.
-    scene.surfaces[0].SetVertices(ToVertices(state.x));
-    render::DepthImage depth = renderer.RenderDepth(scene, camera);
-    const render::DepthImage clean = depth;
-    std::vector<char> is_outlier(depth.metres.size(), 0);
-    for (std::size_t p = 0; p < depth.metres.size(); ++p) {
-      double z = depth.metres[p];
-      if (z <= 0) continue;
-      z += (k * z * z + o.noise_floor) * gauss(rng);
-      if (o.quantisation > 0) z = o.quantisation * std::round(z / o.quantisation);
-      if (uniform(rng) < o.outlier_fraction) {
-        z += (uniform(rng) < 0.5 ? -1 : 1) * (0.01 + 0.07 * uniform(rng));
-        is_outlier[p] = 1;
-      }
-      depth.metres[p] = static_cast<float>(std::max(z, 0.05));
-    }
-    const render::Vertices noisy = render::DepthToPoints(depth, camera, true, o.stride);
-    const render::Vertices exact = render::DepthToPoints(clean, camera, true, o.stride);
-    // Pixel order is the same in both (same mask, row-major, same stride).
-    std::vector<std::size_t> pixel;
-    for (int j = 0; j < depth.height; j += o.stride)
-      for (int i = 0; i < depth.width; i += o.stride)
-        if (clean.at(i, j) > 0) pixel.push_back(static_cast<std::size_t>(j) * depth.width + i);
-    PLIANT_ASSERT(pixel.size() == static_cast<std::size_t>(exact.rows()));
     Frame frame;
     frame.name = truth.name;
     frame.time = 10.0 * fi;
-    for (Eigen::Index r = 0; r < exact.rows(); ++r) {
-      const Vec3 p_true = exact.row(r).transpose();
-      const bool on_object = p_true.z() > z0 + 1e-4;
-      if (!on_object && !footprint.contains(p_true.head<2>())) continue;
-      frame.cloud.push_back(result.X_cloud_world * Vec3(noisy.row(r).transpose()));
-      truth.object_points += on_object;
-      truth.table_points += !on_object;
-      truth.outliers += is_outlier[pixel[r]];
-    }
-    truth.points = static_cast<int>(frame.cloud.size());
+    const CloudCounts counts = RenderNoisyCloud(camera, centre, ToVertices(state.x), tris, box,
+                                                result.X_cloud_world, &rng, &renderer,
+                                                &frame.cloud);
+    truth.points = counts.points;
+    truth.object_points = counts.object_points;
+    truth.table_points = counts.table_points;
+    truth.outliers = counts.outliers;
     PLIANT_CHECK_INPUT(!frame.cloud.empty(), (SourceLocation{"synth options"}),
                        "the camera sees nothing of the object (check camera_distance, elevation)");
     if (force > 0) {
@@ -301,7 +350,7 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
       m.node = node;
       m.node_tag = mesh.node_tags.empty() ? node + 1 : mesh.node_tags[node];
       m.position = state.x.segment<3>(3 * node) +
-                   o.marker_sigma * Vec3(gauss(rng), gauss(rng), gauss(rng));
+                   o.marker_sigma * Vec3(rng.Gauss(), rng.Gauss(), rng.Gauss());
       frame.markers.push_back(m);
     }
     rec.frames.push_back(std::move(frame));

@@ -28,6 +28,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,61 @@
 #include "pliant/calibration/recording.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/tetrahedron_fem.h"
+#include "pliant/render/renderer.h"
+#include "pliant/render/scene.h"
 
 namespace pliant::calibration {
+
+/// The random source of one synthetic recording: the engine and the standard normal
+/// distribution, whose cached second variate is part of the state (so one object is shared by
+/// everything a recording draws, in a fixed order).
+struct SynthRandom {
+  explicit SynthRandom(unsigned seed) : engine(seed) {}
+  double Gauss() { return normal(engine); }
+  double Uniform() { return std::uniform_real_distribution<double>(0.0, 1.0)(engine); }
+  std::mt19937_64 engine;
+  std::normal_distribution<double> normal{0.0, 1.0};
+};
+
+/// The virtual RGB-D camera and its noise model (see the top of this file): a 640 x 480 pinhole,
+/// fx = fy = 525, cx = 319.5, cy = 239.5, at `distance` from a target point, looking at it.
+struct VirtualCamera {
+  double distance = 0.6;          ///< m, from the target
+  double elevation_deg = 40;      ///< above the horizontal plane through the target
+  double azimuth_deg = 30;        ///< about +z, from +x
+  double noise_at_0_6m = 0.001;   ///< m, k 0.6^2 of sigma(z) = k z^2 + noise_floor
+  double noise_floor = 0.0;       ///< m
+  double quantisation = 0.001;    ///< m, depth step; 0: none
+  double outlier_fraction = 0.005;
+  double table_margin = 0.03;     ///< m, table points kept around the object's footprint
+  int stride = 1;                 ///< every stride-th pixel (1: all)
+};
+
+/// Counts of one cloud made by RenderNoisyCloud.
+struct CloudCounts {
+  int points = 0;         ///< in the cloud
+  int object_points = 0;  ///< true point above the table (z > table + 0.1 mm)
+  int table_points = 0;
+  int outliers = 0;       ///< shifted along the ray by +-U(1, 8) cm
+};
+
+/// The camera of `camera` aimed at `target_W` (world), as a manifest's camera (true pose).
+CameraInfo PlaceVirtualCamera(const VirtualCamera& camera, const Vec3& target_W);
+
+/// A rigid misregistration x_cloud = R x_world + t: rotation of `degrees` about a random axis,
+/// translation of `millimetres` in a random direction (draws 6 normals: axis, then direction).
+Eigen::Isometry3d DrawMisregistration(double millimetres, double degrees, SynthRandom* random);
+
+/// One noisy cloud of a deformed surface (#V by 3 world positions, #F by 3 outward triangles)
+/// on the table z = rest_box.min().z() (a 0.5 m half-size square under `target_W`), seen by
+/// `camera` aimed at `target_W`: RenderDepth, per-pixel noise, quantisation and outliers,
+/// back-projection, table points kept within `table_margin` of rest_box's xy footprint, then
+/// x_cloud = X_cloud_world x. Appends the points to `cloud`; draws from `random` in pixel order.
+CloudCounts RenderNoisyCloud(const VirtualCamera& camera, const Vec3& target_W,
+                             const render::Vertices& vertices, const render::Triangles& triangles,
+                             const Eigen::AlignedBox3d& rest_box,
+                             const Eigen::Isometry3d& X_cloud_world, SynthRandom* random,
+                             render::Renderer* renderer, std::vector<Vec3>* cloud);
 
 struct SynthOptions {
   // Object
@@ -99,6 +153,9 @@ struct SynthResult {
   std::vector<int> fixed_dofs;             ///< the 3-2-1 set, 3 node + axis
   SynthOptions options;
 };
+
+/// The camera part of the options.
+VirtualCamera CameraOf(const SynthOptions& options);
 
 /// Simulates and renders. Throws core::InputError for bad options (naming the option).
 SynthResult MakeSyntheticRecording(const SynthOptions& options);
