@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -28,9 +29,14 @@ std::string Tail(const std::string& text, size_t n = 3000) {
   return text.size() <= n ? text : "..." + text.substr(text.size() - n);
 }
 
+// ccx reads a number from at most 20 characters: the shortest of 17, 15, 13 significant digits
+// that fits (13 always does).
 std::string Num(double x) {
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
+  for (const char* format : {"%.17g", "%.15g", "%.13g"}) {
+    std::snprintf(buf, sizeof buf, format, x);
+    if (std::strlen(buf) <= 20) break;
+  }
   return buf;
 }
 
@@ -109,38 +115,74 @@ std::string WriteDeck(const Problem& p) {
     write_fixed(nv + static_cast<int>(e) + 1, fixed[edges[e][0]] & fixed[edges[e][1]]);
   }
   if (!boundary.str().empty()) out << "*BOUNDARY\n" << boundary.str();
-  if (p.nlgeom) {
-    out << "*STEP, NLGEOM, INC=1000\n*STATIC\n"
-        << Num(p.initial_increment) << ", 1.0, 1e-6, " << Num(p.max_increment) << "\n";
-  } else {
-    out << "*STEP\n*STATIC\n";
+  const bool multi = !p.steps.empty();
+  if (multi && (!p.point_forces.empty() || !p.tractions.empty())) {
+    throw std::invalid_argument("calculix: with steps, the loads belong to the steps");
+  }
+  if (p.print_reactions) {
+    std::vector<int> nodes;
+    for (int v = 0; v < nv; ++v)
+      if (fixed[v] != 0) nodes.push_back(v + 1);
+    for (size_t e = 0; e < edges.size(); ++e)
+      if ((fixed[edges[e][0]] & fixed[edges[e][1]]) != 0) nodes.push_back(nv + e + 1);
+    if (nodes.empty()) throw std::invalid_argument("calculix: print_reactions without fixed dofs");
+    out << "*NSET, NSET=NREACT\n";
+    for (size_t i = 0; i < nodes.size(); ++i)
+      out << nodes[i] << ((i + 1) % 16 == 0 || i + 1 == nodes.size() ? "\n" : ", ");
   }
   // Nodal loads: point forces plus the consistent loads of the tractions, summed per node.
-  std::map<int, Vec3> loads;  // node number -> force
-  for (const auto& [v, f] : p.point_forces) {
-    auto [it, inserted] = loads.try_emplace(v + 1, Vec3::Zero());
-    it->second += f;
-  }
-  for (const Traction& tr : p.tractions) {
-    const Triangle& t = tr.triangle;
-    const double area =
-        0.5 * (m.points[t[1]] - m.points[t[0]]).cross(m.points[t[2]] - m.points[t[0]]).norm();
-    const Vec3 share = area * tr.traction / 3.0;
-    for (int k = 0; k < 3; ++k) {
-      const int node = quadratic ? mid_of(t[k], t[(k + 1) % 3]) : t[k] + 1;
-      auto [it, inserted] = loads.try_emplace(node, Vec3::Zero());
-      it->second += share;
+  const auto write_loads = [&](const std::vector<std::pair<int, Vec3>>& point_forces,
+                               const std::vector<Traction>& tractions, bool replace) {
+    std::map<int, Vec3> loads;  // node number -> force
+    for (const auto& [v, f] : point_forces) {
+      auto [it, inserted] = loads.try_emplace(v + 1, Vec3::Zero());
+      it->second += f;
     }
-  }
-  if (!loads.empty()) {
-    out << "*CLOAD\n";
-    for (const auto& [node, f] : loads) {
-      for (int d = 0; d < 3; ++d) {
-        if (f[d] != 0.0) out << node << ", " << d + 1 << ", " << Num(f[d]) << "\n";
+    for (const Traction& tr : tractions) {
+      const Triangle& t = tr.triangle;
+      const double area =
+          0.5 * (m.points[t[1]] - m.points[t[0]]).cross(m.points[t[2]] - m.points[t[0]]).norm();
+      const Vec3 share = area * tr.traction / 3.0;
+      for (int k = 0; k < 3; ++k) {
+        const int node = quadratic ? mid_of(t[k], t[(k + 1) % 3]) : t[k] + 1;
+        auto [it, inserted] = loads.try_emplace(node, Vec3::Zero());
+        it->second += share;
       }
     }
+    if (!loads.empty() || replace) {
+      out << (replace ? "*CLOAD, OP=NEW\n" : "*CLOAD\n");
+      for (const auto& [node, f] : loads) {
+        for (int d = 0; d < 3; ++d) {
+          if (f[d] != 0.0) out << node << ", " << d + 1 << ", " << Num(f[d]) << "\n";
+        }
+      }
+    }
+  };
+  const auto step_header = [&]() {
+    if (p.nlgeom) {
+      out << "*STEP, NLGEOM, INC=1000\n*STATIC\n"
+          << Num(p.initial_increment) << ", 1.0, 1e-6, " << Num(p.max_increment) << "\n";
+    } else {
+      out << "*STEP\n*STATIC\n";
+    }
+  };
+  if (!multi) {
+    step_header();
+    write_loads(p.point_forces, p.tractions, false);
+    out << "*NODE PRINT, NSET=NALL\nU\n";
+    if (p.print_reactions) out << "*NODE PRINT, NSET=NREACT, TOTALS=ONLY\nRF\n";
+    out << "*NODE FILE\nU\n*END STEP\n";
+    return out.str();
   }
-  out << "*NODE PRINT, NSET=NALL\nU\n*NODE FILE\nU\n*END STEP\n";
+  for (size_t k = 0; k < p.steps.size(); ++k) {
+    step_header();
+    write_loads(p.steps[k].point_forces, p.steps[k].tractions, k > 0);
+    // FREQUENCY beyond INC: printed at the end of the step only.
+    out << "*NODE PRINT, NSET=NALL, FREQUENCY=100000\nU\n";
+    if (p.print_reactions)
+      out << "*NODE PRINT, NSET=NREACT, TOTALS=ONLY, FREQUENCY=100000\nRF\n";
+    out << "*END STEP\n";
+  }
   return out.str();
 }
 
@@ -216,6 +258,82 @@ std::vector<Vec3> ParseFrd(const std::string& text, int num_nodes) {
   return u;
 }
 
+namespace {
+
+// (time, total) of every "total force (fx,fy,fz) for set ... and time t" block of a .dat text.
+std::vector<std::pair<double, Vec3>> ParseTotals(const std::string& text) {
+  constexpr std::string_view kHeader = "total force (fx,fy,fz)";
+  std::vector<std::pair<double, Vec3>> out;
+  for (size_t at = text.find(kHeader); at != std::string::npos; at = text.find(kHeader, at + 1)) {
+    const size_t eol = text.find('\n', at);
+    const std::string line = text.substr(at, eol - at);
+    const size_t time_at = line.find("time");
+    const double time =
+        time_at == std::string::npos ? 0.0 : std::strtod(&line[time_at + 4], nullptr);
+    std::istringstream in(text.substr(eol + 1, 400));
+    Vec3 f;
+    if (!(in >> f.x() >> f.y() >> f.z())) throw std::runtime_error("calculix: bad total force");
+    out.emplace_back(time, f);
+  }
+  if (out.empty()) throw std::runtime_error("calculix: no total force in .dat");
+  return out;
+}
+
+// Every "displacements" block of a .dat text in order (each printed once per step).
+void ReadSteps(const Problem& problem, const std::string& dat, const std::string& sta, int nv,
+               int n_mid, const std::string& log, Result* r) {
+  constexpr std::string_view kHeader = "displacements (vx,vy,vz)";
+  const int steps = static_cast<int>(problem.steps.size());
+  std::vector<size_t> starts;
+  for (size_t at = dat.find(kHeader); at != std::string::npos; at = dat.find(kHeader, at + 1))
+    starts.push_back(at);
+  std::vector<std::pair<double, Vec3>> totals;
+  if (problem.print_reactions) totals = ParseTotals(dat);
+  // Converged increments per step from the .sta summary: "STEP INC ATT ITRS TOT TIME ...".
+  std::vector<int> increments(steps, 0);
+  {
+    std::istringstream in(sta);
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream ls(line);
+      int step, inc;
+      if (ls >> step >> inc && step >= 1 && step <= steps) ++increments[step - 1];
+    }
+  }
+  for (int k = 0; k < steps; ++k) {
+    if (k >= static_cast<int>(starts.size())) {
+      throw std::runtime_error("calculix: step " + std::to_string(k + 1) + " of " +
+                               std::to_string(steps) + " did not finish (not converged):\n" +
+                               Tail(log));
+    }
+    const size_t end = k + 1 < static_cast<int>(starts.size()) ? starts[k + 1] : dat.size();
+    double time = 0.0;
+    const std::vector<Vec3> all =
+        ParseDat(dat.substr(starts[k], end - starts[k]), nv + n_mid, &time, nullptr);
+    if (std::abs(time - (k + 1)) > 1e-6) {
+      throw std::runtime_error("calculix: step " + std::to_string(k + 1) + " ended at total time " +
+                               std::to_string(time) + " (not converged):\n" + Tail(log));
+    }
+    StepResult step;
+    step.displacements.assign(all.begin(), all.begin() + nv);
+    step.mid_edge_displacements.assign(all.begin() + nv, all.end());
+    step.increments = increments[k];
+    if (problem.print_reactions) {
+      if (k >= static_cast<int>(totals.size()) || std::abs(totals[k].first - (k + 1)) > 1e-6)
+        throw std::runtime_error("calculix: no total force at the end of step " +
+                                 std::to_string(k + 1));
+      step.reaction = totals[k].second;
+    }
+    r->steps.push_back(std::move(step));
+  }
+  r->final_time = steps;
+  r->increments = static_cast<int>(starts.size());
+  r->displacements = r->steps.back().displacements;
+  r->mid_edge_displacements = r->steps.back().mid_edge_displacements;
+}
+
+}  // namespace
+
 Result RunCalculix(const Problem& problem, const std::filesystem::path& work_dir) {
   std::filesystem::create_directories(work_dir);
   for (const char* ext : {".dat", ".frd", ".sta", ".cvg", ".log"}) {
@@ -241,8 +359,12 @@ Result RunCalculix(const Problem& problem, const std::filesystem::path& work_dir
       problem.element == Element::kC3D10 ? static_cast<int>(MidEdges(problem.mesh).size()) : 0;
   Result r;
   r.work_dir = work_dir;
-  const std::vector<Vec3> all =
-      ParseDat(ReadAll(work_dir / "job.dat"), nv + n_mid, &r.final_time, &r.increments);
+  const std::string dat = ReadAll(work_dir / "job.dat");
+  if (!problem.steps.empty()) {
+    ReadSteps(problem, dat, ReadAll(work_dir / "job.sta"), nv, n_mid, log, &r);
+    return r;
+  }
+  const std::vector<Vec3> all = ParseDat(dat, nv + n_mid, &r.final_time, &r.increments);
   if (std::abs(r.final_time - 1.0) > 1e-9) {
     throw std::runtime_error("calculix: the step stopped at time " + std::to_string(r.final_time) +
                              " (not converged):\n" + Tail(log));
@@ -251,6 +373,14 @@ Result RunCalculix(const Problem& problem, const std::filesystem::path& work_dir
   r.mid_edge_displacements.assign(all.begin() + nv, all.end());
   const std::vector<Vec3> frd = ParseFrd(ReadAll(work_dir / "job.frd"), nv + n_mid);
   r.frd_displacements.assign(frd.begin(), frd.begin() + nv);
+  if (problem.print_reactions) {
+    StepResult step;
+    step.reaction = ParseTotals(dat).back().second;
+    step.displacements = r.displacements;
+    step.mid_edge_displacements = r.mid_edge_displacements;
+    step.increments = r.increments;
+    r.steps.push_back(step);
+  }
   return r;
 }
 

@@ -32,6 +32,13 @@ struct Traction {
   Vec3 traction;
 };
 
+/// One load case of a multi-step analysis (Problem::steps): its loads replace the previous
+/// step's (*CLOAD, OP=NEW), and the analysis starts from the previous step's equilibrium.
+struct LoadStep {
+  std::vector<std::pair<int, Vec3>> point_forces;  ///< nodal forces (N) on corner points
+  std::vector<Traction> tractions;
+};
+
 struct Problem {
   TetMesh mesh;  ///< positive linear tetrahedra
   Element element = Element::kC3D4;
@@ -50,6 +57,20 @@ struct Problem {
   /// when an increment does not converge.
   double initial_increment = 0.05;
   double max_increment = 0.1;
+  /// Non-empty: one *STEP per entry (step time 1 each, so step k ends at total time k), each
+  /// printed once, at its end; `point_forces` and `tractions` above must then be empty.
+  std::vector<LoadStep> steps;
+  /// Print the total reaction force of the nodes with a fixed dof (corner and mid-edge) at the
+  /// end of each step (Result::steps[k].reaction).
+  bool print_reactions = false;
+};
+
+/// The end of one step of a multi-step analysis.
+struct StepResult {
+  std::vector<Vec3> displacements;           ///< #V corner displacements (m)
+  std::vector<Vec3> mid_edge_displacements;  ///< C3D10: one per MidEdges() edge
+  Vec3 reaction = Vec3::Zero();              ///< N, with print_reactions
+  int increments = 0;                        ///< converged increments of the step (.sta)
 };
 
 struct Result {
@@ -58,6 +79,7 @@ struct Result {
   std::vector<Vec3> mid_edge_displacements;  ///< C3D10: one per MidEdges() edge
   double final_time = 0.0;                   ///< step time of the last printed increment (1 = done)
   int increments = 0;                        ///< printed increments
+  std::vector<StepResult> steps;             ///< with Problem::steps: one per step
   std::filesystem::path work_dir;            ///< where the deck and the outputs are
 };
 
@@ -72,7 +94,8 @@ bool CalculixAvailable();
 
 /// Writes `work_dir/job.inp`, runs `ccx -i job` there (one OpenMP thread) and parses the results.
 /// Throws std::runtime_error with the tail of the log when ccx fails or does not reach the end
-/// of the step.
+/// of the step (of every step, with Problem::steps; the corner fields of the Result are then the
+/// last step's and frd_displacements is empty).
 Result RunCalculix(const Problem& problem, const std::filesystem::path& work_dir);
 
 /// Displacements of nodes 1..num_nodes from the last "displacements (vx,vy,vz)" block of a .dat
