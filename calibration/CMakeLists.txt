@@ -17,5 +17,16 @@ target_link_libraries(pliant_calibration PRIVATE opencv_core opencv_imgproc)
 target_include_directories(pliant_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 if(BUILD_TESTING)
   pliant_add_module_tests(MODULE calibration LIBS nlohmann_json::nlohmann_json)
+  # CalculiX controls (test support, never installed): recordings whose truth CalculiX computes
+  # (tools/ccx_control.h); the generator `pliant_ccx_controls` and its test.
+  add_library(pliant_ccx_control STATIC tools/ccx_control.cc)
+  target_compile_features(pliant_ccx_control PUBLIC cxx_std_20)
+  target_include_directories(pliant_ccx_control PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/tools")
+  target_link_libraries(pliant_ccx_control PUBLIC pliant::calibration pliant_fem_calculix
+    PRIVATE nlohmann_json::nlohmann_json)
+  add_executable(pliant_ccx_controls tools/ccx_controls.cc)
+  target_compile_features(pliant_ccx_controls PRIVATE cxx_std_20)
+  target_link_libraries(pliant_ccx_controls PRIVATE pliant_ccx_control CLI11::CLI11)
+  target_link_libraries(calibration_ccx_controls_test PRIVATE pliant_ccx_control)
 endif()
 pliant_add_module_benchmarks(MODULE calibration)
