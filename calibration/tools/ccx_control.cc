@@ -412,6 +412,7 @@ Control MakeControl(const ControlSpec& s, const fs::path& work_dir) {
     // Each step is a small part of the load: one increment, cut by ccx when it does not converge.
     problem.initial_increment = 1.0;
     problem.max_increment = 1.0;
+    problem.min_increment = 0.01;
     const auto t0 = std::chrono::steady_clock::now();
     try {
       truth = calculix::RunCalculix(problem, work_dir / "ccx-truth");

@@ -50,7 +50,7 @@ struct ControlSpec {
   Vec3 load_direction = -Vec3::UnitZ();  ///< unit
   int loaded_frames = 4;        ///< frames at F k / n, k = 1..n, after a rest frame
   double target_strain_p99 = 0.05;  ///< the largest load is scaled to this (linear estimate)
-  double max_strain_cap = 0.25;     ///< and to at most this element maximum
+  double max_strain_cap = 0.15;     ///< and to at most this element maximum
   VirtualCamera camera;
   double misregistration_mm = 1.5, misregistration_deg = 1.0;
   int markers = 3;

@@ -161,7 +161,9 @@ std::string WriteDeck(const Problem& p) {
   const auto step_header = [&]() {
     if (p.nlgeom) {
       out << "*STEP, NLGEOM, INC=1000\n*STATIC\n"
-          << Num(p.initial_increment) << ", 1.0, 1e-6, " << Num(p.max_increment) << "\n";
+          << Num(p.initial_increment) << ", 1.0, "
+        << (p.min_increment == 1e-6 ? std::string("1e-6") : Num(p.min_increment)) << ", "
+        << Num(p.max_increment) << "\n";
     } else {
       out << "*STEP\n*STATIC\n";
     }

@@ -57,6 +57,9 @@ struct Problem {
   /// when an increment does not converge.
   double initial_increment = 0.05;
   double max_increment = 0.1;
+  /// With nlgeom: the smallest increment before ccx gives up (a step that needs more cuts is
+  /// reported as not converged instead of crawling).
+  double min_increment = 1e-6;
   /// Non-empty: one *STEP per entry (step time 1 each, so step k ends at total time k), each
   /// printed once, at its end; `point_forces` and `tractions` above must then be empty.
   std::vector<LoadStep> steps;
