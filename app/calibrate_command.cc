@@ -43,6 +43,7 @@ struct CalibrateArgs {
   std::string refine_alignment = "none";
   int subdivide = 0;
   int element_order = 1;
+  std::string refinement_search = "linearised";
   bool point_to_point = false;
   int refine = 4;
   int threads = 0;
@@ -140,6 +141,9 @@ int RunCalibrate(const CalibrateArgs& a) {
   }
   o.refine = a.refine;
   o.threads = a.threads;
+  o.refinement_search = a.refinement_search == "nelder-mead"
+                            ? calibration::SearchMethod::kNelderMead
+                            : calibration::SearchMethod::kLinearisedModel;
   o.point_to_plane = !a.point_to_point;
   o.optimizer.stop = &g_stop;
   const bool tty = isatty(STDERR_FILENO);
@@ -292,6 +296,12 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
                   "not lock on a coarse mesh: a linear fit, then one quadratic start from its "
                   "optimum (slower; see docs/calibration.md)",
                   Between(1, 2))
+      ->capture_default_str();
+  cmd->add_option("--refinement-search", args->refinement_search,
+                  "The search of --element-order 2's quadratic stage: 'linearised' (default: "
+                  "trust region over the linearised shapes, n + 1 solves per iteration) or "
+                  "'nelder-mead' (over the real error)")
+      ->check(CLI::IsMember({"linearised", "nelder-mead"}))
       ->capture_default_str();
   cmd->add_option("--refine-alignment", args->refine_alignment,
                   "After the first fit, refine the alignment on all frames and refit: "

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <atomic>
 #include <exception>
 #include <fstream>
 #include <limits>
@@ -350,6 +351,7 @@ CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& o
   second.optimizer.centres = {first.optimizer.u};
   second.optimizer.starts = 1;
   second.optimizer.initial_step = step;
+  second.search = options.refinement_search;
   CalibrationResult r = Calibrate(recording, second);
   r.warnings.insert(r.warnings.begin(), first.warnings.begin(), first.warnings.end());
   if (linear != nullptr) *linear = first;
@@ -567,9 +569,114 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     return total / static_cast<double>(nf);
   };
 
-  // 4. Nelder-Mead from several starts.
+  // Eq. (4) of given shapes (flat 3N per frame), without a solve: the linearised search's
+  // model shapes. The frames are shared among the threads as in an evaluation.
+  auto shape_error = [&](const std::vector<Eigen::VectorXd>& shapes) {
+    last_res.assign(nf, ChamferResult{});
+    last_vis.assign(nf, {});
+    last_loose.assign(nf, {});
+    std::vector<FrameSimulation> sims(nf);
+    for (std::size_t k = 0; k < nf; ++k) {
+      sims[k].positions.resize(shapes[k].size() / 3);
+      for (std::size_t i = 0; i < sims[k].positions.size(); ++i)
+        sims[k].positions[i] = shapes[k].segment<3>(3 * static_cast<Eigen::Index>(i));
+      sims[k].ok = true;
+    }
+    std::atomic<std::size_t> next{0};
+    std::vector<std::exception_ptr> errors(pool.size());
+    pool.Run([&](int t) {
+      try {
+        for (std::size_t k; (k = next++) < nf;) after_frame(static_cast<int>(k), sims[k], t);
+      } catch (...) {
+        errors[t] = std::current_exception();
+      }
+    });
+    for (const auto& e : errors)
+      if (e) std::rethrow_exception(e);
+    double total = 0;
+    for (std::size_t k = 0; k < nf; ++k) total += last_res[k].error;
+    ++result.model_evaluations;
+    return std::isfinite(total) ? total / static_cast<double>(nf) : kHuge;
+  };
+  std::vector<Eigen::VectorXd> rest_shapes(nf);
+  for (auto& x : rest_shapes) {
+    x.resize(3 * static_cast<Eigen::Index>(rec.mesh.points.size()));
+    for (std::size_t i = 0; i < rec.mesh.points.size(); ++i)
+      x.segment<3>(3 * static_cast<Eigen::Index>(i)) = rec.mesh.points[i];
+  }
+  // The linearised search's model at the optimum (empty with Nelder-Mead).
+  LinearisedShapeModel shape_model;
+  auto search = [&](const NelderMeadOptions& nm,
+                    const std::function<void(int, int, double, double)>& on_evaluation) {
+    if (options.search == SearchMethod::kNelderMead)
+      return MinimizeNelderMead(evaluate, dim, nm, on_evaluation);
+    LinearisedSearchOptions lo = options.linearised;
+    lo.stop = nm.stop;
+    for (int k = 0; k < dim; ++k)
+      if (fit[k].scale == ParameterScale::kLog && fit[k].path.ends_with(".youngModulus")) {
+        lo.scaled_parameter = k;
+        lo.scaled_natural_per_unit = fit[k].NaturalPerUnit();
+      }
+    const Eigen::VectorXd start =
+        nm.centres.empty() ? StartingPoints(dim, 1).front() : nm.centres.front();
+    auto exact = [&](const Eigen::VectorXd& u, const std::vector<Eigen::VectorXd>* guess) {
+      ShapeSample s;
+      if (guess != nullptr) {
+        std::vector<std::vector<Eigen::Vector3d>> start(nf);
+        for (std::size_t k = 0; k < nf; ++k) {
+          start[k].resize((*guess)[k].size() / 3);
+          for (std::size_t i = 0; i < start[k].size(); ++i)
+            start[k][i] = (*guess)[k].segment<3>(3 * static_cast<Eigen::Index>(i));
+        }
+        sim.SetInitialShapes(std::move(start));
+      }
+      s.error = evaluate(u);
+      s.ok = s.error < kHuge;
+      s.shapes.resize(nf);
+      for (std::size_t k = 0; k < nf; ++k) {
+        const auto& p = last_sims[k].positions;
+        s.shapes[k].resize(3 * static_cast<Eigen::Index>(p.size()));
+        for (std::size_t i = 0; i < p.size(); ++i)
+          s.shapes[k].segment<3>(3 * static_cast<Eigen::Index>(i)) = p[i];
+      }
+      return s;
+    };
+    LinearisedSearchResult ls = MinimizeLinearisedModel(
+        exact, shape_error, rest_shapes, start, lo,
+        [&](int, int solve, double value, double best) {
+          if (on_evaluation) on_evaluation(0, solve, value, std::min(value, best));
+        });
+    Log(options, StrCat("linearised search: ", ls.iterations, " iterations, ", ls.solves,
+                        " solves, ", ls.model_evaluations, " model evaluations",
+                        ls.converged ? ", converged" : ls.failed ? ", no equilibrium" : ""));
+    result.search_converged = ls.converged;
+    if (!ls.converged && !ls.stopped)
+      result.warnings.push_back(
+          ls.failed ? "the linearised search found no equilibrium at its start or a sensitivity"
+                    : StrCat("the linearised search did not converge in ", ls.iterations,
+                             " iterations"));
+    shape_model = ls.model;
+    NelderMeadResult out;
+    out.u = ls.u;
+    out.value = ls.value;
+    out.evaluations = ls.solves;
+    out.stopped = ls.stopped;
+    out.trace = ls.trace;
+    if (ls.u.size() == dim) {
+      StartResult sr;
+      sr.u0 = start;
+      sr.u = ls.u;
+      sr.value = ls.value;
+      sr.evaluations = ls.solves;
+      out.starts.push_back(sr);
+    }
+    return out;
+  };
+  result.search = options.search;
+
+  // 4. Nelder-Mead from several starts (or the linearised search from one).
   const auto t_fit = std::chrono::steady_clock::now();
-  result.optimizer = MinimizeNelderMead(evaluate, dim, options.optimizer, options.on_evaluation);
+  result.optimizer = search(options.optimizer, options.on_evaluation);
   for (std::size_t s = 0; s < result.optimizer.starts.size(); ++s)
     if (result.optimizer.starts[s].merged_into >= 0)
       Log(options, StrCat("start ", s + 1, " entered the basin of start ",
@@ -693,8 +800,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       refit.initial_step = std::min(refit.initial_step, 0.05);
       const int first = static_cast<int>(result.optimizer.starts.size());
       const int offset = evaluations;
-      NelderMeadResult second = MinimizeNelderMead(
-          evaluate, dim, refit, [&](int start, int evaluation, double value, double best) {
+      NelderMeadResult second = search(
+          refit, [&](int start, int evaluation, double value, double best) {
             if (options.on_evaluation)
               options.on_evaluation(first + start, offset + evaluation, value, best);
           });
@@ -726,8 +833,11 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     Eigen::VectorXd u = c;
     if (i >= 0) u[i] += di;
     if (j >= 0) u[j] += dj;
-    ++evaluations;
-    const double value = evaluate(u);
+    // With the linearised search, the model's error at the optimum: Gauss-Newton curvature
+    // from the optimum's own sensitivities, without a solve.
+    const bool model = !shape_model.empty();
+    if (!model) ++evaluations;
+    const double value = model ? shape_error(shape_model.Shapes(u)) : evaluate(u);
     stencil_failed = stencil_failed || value >= kHuge;
     return value;
   };

@@ -295,12 +295,23 @@ void PressSimulation::SetParameters(const Eigen::VectorXd& values) {
   }
 }
 
+void PressSimulation::SetInitialShapes(std::vector<std::vector<Eigen::Vector3d>> shapes) {
+  PLIANT_ASSERT(shapes.size() == scenes_.size());
+  for (std::size_t k = 0; k < shapes.size(); ++k)
+    PLIANT_ASSERT(shapes[k].size() == scenes_[k]->Find<fem::MechanicalObject>("object/dof")
+                                          ->position.value().size());
+  initial_shapes_ = std::move(shapes);
+}
+
 FrameSimulation PressSimulation::SimulateFrame(int k) {
   const auto t0 = std::chrono::steady_clock::now();
   core::Scene& scene = *scenes_[k];
   auto* solver = scene.Find<CalibrationSolver>("object/solver");
   auto* dof = scene.Find<fem::MechanicalObject>("object/dof");
-  if (!solver->valid() || cold_start_) {  // from the rest shape
+  if (!initial_shapes_.empty()) {  // from the caller's prediction
+    solver->SetValid();
+    dof->position.set(initial_shapes_[k]);
+  } else if (!solver->valid() || cold_start_) {  // from the rest shape
     solver->SetValid();
     dof->position.set(scene.Find<fem::VolumeMeshComponent>("object/loader")->mesh().points);
   }
@@ -354,6 +365,7 @@ std::vector<FrameSimulation> PressSimulation::Simulate(fem::ThreadPool* pool,
   for (const auto& e : errors)
     if (e) std::rethrow_exception(e);
   analysed_ = true;
+  initial_shapes_.clear();
   cold_start_ = false;  // the states are now the equilibria of the current values
   return out;
 }

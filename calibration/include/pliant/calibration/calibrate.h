@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "pliant/calibration/clouds.h"
+#include "pliant/calibration/linearised_search.h"
 #include "pliant/calibration/nelder_mead.h"
 #include "pliant/calibration/press_simulation.h"
 #include "pliant/calibration/recording.h"
@@ -38,6 +39,11 @@
 namespace pliant::calibration {
 
 enum class AlignmentRefinementMode { kNone, kUnobserved, kAll };
+
+/// How the fit searches: Nelder-Mead over the real error (every call solves every frame), or
+/// the trust-region search over the linearised forward model (linearised_search.h: n + 1
+/// solves per iteration, one start from optimizer.centres or the cube's centre).
+enum class SearchMethod { kNelderMead, kLinearisedModel };
 
 struct CalibrationOptions {
   /// Template scene text; empty: the built-in calibration/data/press.xml.
@@ -72,6 +78,10 @@ struct CalibrationOptions {
   /// evaluation (each frame's solve then in progress finishes), and the result is not complete
   /// (CalibrationResult::complete).
   NelderMeadOptions optimizer;
+  SearchMethod search = SearchMethod::kNelderMead;
+  /// The search of CalibrateQuadratic's quadratic stage (its linear stage uses `search`).
+  SearchMethod refinement_search = SearchMethod::kLinearisedModel;
+  LinearisedSearchOptions linearised;  ///< its stop is optimizer.stop
   CloudFilterOptions filter;
   IcpOptions icp;
   bool align = true;                 ///< false: trust the recording's registration
@@ -125,7 +135,12 @@ struct CalibrationResult {
   double rms_residual = 0;
   std::vector<FrameFit> frames;
   NelderMeadResult optimizer;
-  int evaluations = 0;  ///< objective calls (starts + Hessian)
+  int evaluations = 0;  ///< objective calls that solve (starts + Hessian)
+  SearchMethod search = SearchMethod::kNelderMead;
+  /// With the linearised search: errors of model shapes (no solve), and whether it converged.
+  /// The Hessian is then the model's at the optimum (Gauss-Newton in the shapes).
+  int model_evaluations = 0;
+  bool search_converged = true;
   /// Evaluations where a frame's solve found no equilibrium (e = +huge); a warning names the
   /// first.
   int failed_evaluations = 0;

@@ -103,6 +103,10 @@ class PressSimulation {
   /// another equilibrium on real data (docs/calibration.md, "Warm start").
   void SetParameters(const Eigen::VectorXd& values);
   void set_warm_start_radius(double r) { warm_start_radius_ = r; }
+  /// Starts the next Simulate's Newton solves from these shapes (one per frame, #V positions)
+  /// instead of the last equilibrium or the rest shape: a prediction of the equilibrium at the
+  /// values set (the linearised search's model shapes), which is near it whatever the step.
+  void SetInitialShapes(std::vector<std::vector<Eigen::Vector3d>> shapes);
   /// Steps every frame's scene to equilibrium. Never throws for physics reasons. With a
   /// `pool`, the frames are handed out to its threads as they come free, longest first (by
   /// the last call's time of each frame, its solve and `after`): the longest-processing-time
@@ -133,6 +137,7 @@ class PressSimulation {
   double warm_start_radius_ = 0.02;
   std::vector<double> last_seconds_;  ///< per frame, the last Simulate's solve + after (s)
   bool cold_start_ = true;
+  std::vector<std::vector<Eigen::Vector3d>> initial_shapes_;  ///< for the next Simulate
   bool analysed_ = false;  ///< every scene has been solved once
 };
 
