@@ -37,24 +37,61 @@ void DiscLoad::Init() {
     const int c = n[k];
     PLIANT_CHECK_INPUT(c >= 0 && c < num, nodes.location(), Describe(), ": node ", c,
                        " out of range [0, ", num, ")");
-    std::vector<int> disc;
+    // The consistent nodal loads of a uniform traction over the disc: each triangle facing the
+    // same way as c's vertex normal (within 60 degrees) is cut into m^2 sub-triangles of the
+    // barycentric grid, m such that their size is below r / 16; a sub-triangle whose centroid
+    // q lies within r of c adds its area times the linear shape functions at q to its
+    // triangle's nodes. Then the weights are scaled to F. Unlike lumping on the nodes inside
+    // the disc, this does not depend on how many nodes a coarse mesh puts there.
+    std::vector<double> weight;
+    std::vector<int> weight_node;
     double total = 0;
     if (r > 0 && area[c] > 0) {
-      for (int i = 0; i < num; ++i) {
-        if (area[i] <= 0 || (p[i] - p[c]).norm() > r) continue;
-        if (normal[i].dot(normal[c]) < 0.5) continue;  // not the same face of the object
-        disc.push_back(i);
-        total += area[i];
+      std::vector<double> w(p.size(), 0.0);
+      for (const fem::Triangle& t : tri) {
+        const fem::Vec3 e1 = p[t[1]] - p[t[0]], e2 = p[t[2]] - p[t[0]];
+        const fem::Vec3 cross = e1.cross(e2);
+        const double a = 0.5 * cross.norm();
+        if (a <= 0 || cross.normalized().dot(normal[c]) < 0.5) continue;
+        // Skip triangles entirely outside the disc (every point farther than r from c).
+        const fem::Vec3 centroid = (p[t[0]] + p[t[1]] + p[t[2]]) / 3.0;
+        double reach = 0;
+        for (int v : t) reach = std::max(reach, (p[v] - centroid).norm());
+        if ((centroid - p[c]).norm() > r + reach) continue;
+        const double longest = std::max({e1.norm(), e2.norm(), (p[t[2]] - p[t[1]]).norm()});
+        const int m = std::clamp(static_cast<int>(std::ceil(16 * longest / r)), 1, 256);
+        const double sub = a / (static_cast<double>(m) * m);
+        // Sub-triangles of the grid (i, j) with barycentric step 1/m: m^2 in all, the upright
+        // ones (i + j <= m - 1) and the inverted ones (i + j <= m - 2), each of area a / m^2.
+        auto add = [&](double l1, double l2) {
+          const double l0 = 1 - l1 - l2;
+          const fem::Vec3 q = l0 * p[t[0]] + l1 * p[t[1]] + l2 * p[t[2]];
+          if ((q - p[c]).norm() > r) return;
+          w[t[0]] += sub * l0;
+          w[t[1]] += sub * l1;
+          w[t[2]] += sub * l2;
+          total += sub;
+        };
+        for (int i = 0; i < m; ++i)
+          for (int j = 0; i + j < m; ++j) {
+            add((i + 1.0 / 3) / m, (j + 1.0 / 3) / m);
+            if (i + j <= m - 2) add((i + 2.0 / 3) / m, (j + 2.0 / 3) / m);
+          }
       }
+      for (int i = 0; i < num; ++i)
+        if (w[i] > 0) {
+          weight.push_back(w[i]);
+          weight_node.push_back(i);
+        }
     }
-    if (disc.size() <= 1 || total <= 0) {
+    if (weight.size() <= 1 || total <= 0) {
       out_index.push_back(c);
       out_force.push_back(f[k]);
       continue;
     }
-    for (int i : disc) {
-      out_index.push_back(i);
-      out_force.push_back(f[k] * (area[i] / total));
+    for (std::size_t i = 0; i < weight.size(); ++i) {
+      out_index.push_back(weight_node[i]);
+      out_force.push_back(f[k] * (weight[i] / total));
     }
   }
   indices.set(std::move(out_index));

@@ -177,15 +177,17 @@ TEST_F(PressSimulationTest, BadFitFieldsAreRefused) {
   expect_error("youngModulus", "expected path.field");
 }
 
-TEST(DiscLoad, LumpsAUniformTractionOverTheDisc) {
-  // Top face of a fine flat grid: the disc's forces sum to F, their centroid is the centre,
-  // and their density is uniform (equal force per unit lumped area) inside the disc.
+// Top face of a flat grid: the disc's forces sum to F, their centroid is the centre, only the
+// top face is loaded, and the nodal loads are the consistent ones of a uniform traction:
+// Sum_i f_i |x_i - c|^2 reproduces the disc's polar moment F r^2 / 2 to the interpolation
+// error, on a fine grid (5 mm) and on a coarse one (16.7 mm) whose disc holds no node but c.
+void CheckDisc(int cells, double expected_min_nodes) {
   const fem::TetMesh mesh =
-      fem::MakeRegularGridTetMesh({21, 21, 3}, {-0.05, -0.05, 0}, {0.05, 0.05, 0.01});
+      fem::MakeRegularGridTetMesh({cells + 1, cells + 1, 3}, {-0.05, -0.05, 0}, {0.05, 0.05, 0.01});
   const auto boundary = fem::ExtractBoundary(mesh).triangles;
   auto scene = core::Scene::LoadString(R"(<Node name="root">
       <RequiredPlugin name="calibration"/>
-      <DiscLoad name="d" radius="0.0201"/></Node>)");
+      <DiscLoad name="d" radius="0.01"/></Node>)");
   auto* d = scene->Find<DiscLoad>("d");
   d->position.set(mesh.points);
   d->triangles.set(boundary);
@@ -194,24 +196,39 @@ TEST(DiscLoad, LumpsAUniformTractionOverTheDisc) {
     if ((mesh.points[i] - Eigen::Vector3d(0, 0, 0.01)).norm() < 1e-9) centre = i;
   ASSERT_GE(centre, 0);
   d->nodes.set({centre});
-  d->loads.set({Eigen::Vector3d(0, 0, -2.0)});
+  const double force = 2.0, r = 0.01;
+  d->loads.set({Eigen::Vector3d(0, 0, -force)});
   scene->Init();
   Eigen::Vector3d total = Eigen::Vector3d::Zero(), moment = Eigen::Vector3d::Zero();
+  double polar = 0;
+  const double h = 0.1 / cells;
   for (std::size_t k = 0; k < d->indices.value().size(); ++k) {
     const Eigen::Vector3d& p = mesh.points[d->indices.value()[k]];
-    EXPECT_LE((p - mesh.points[centre]).norm(), 0.0201);
+    EXPECT_LE((p - mesh.points[centre]).norm(), r + 1.5 * h);  // a triangle the disc cuts
     EXPECT_NEAR(p.z(), 0.01, 1e-12);  // only the top face (normals within 60 degrees)
     total += d->forces.value()[k];
     moment += (p - mesh.points[centre]).cross(d->forces.value()[k]);
+    polar += (p - mesh.points[centre]).squaredNorm() * d->forces.value()[k].norm();
   }
-  EXPECT_LT((total - Eigen::Vector3d(0, 0, -2.0)).norm(), 1e-12);
-  EXPECT_LT(moment.norm(), 1e-12);
-  // 5 mm grid: the interior nodes of the disc (r <= 2 cm) are those with i^2 + j^2 <= 16.
-  EXPECT_EQ(d->indices.value().size(), 49u);
+  EXPECT_GE(d->indices.value().size(), expected_min_nodes);
+  EXPECT_LT((total - Eigen::Vector3d(0, 0, -force)).norm(), 1e-12);
+  // The centroid within 1 % of the radius (the sub-triangle quadrature).
+  EXPECT_LT(moment.norm(), 0.01 * force * r);
+  // Linear interpolation of |x - c|^2 on the grid's right triangles (legs h) overestimates it
+  // by h^2 / 3 per unit area; the cut triangles add some more.
+  EXPECT_GT(polar, 0.98 * force * r * r / 2);
+  EXPECT_LT(polar, force * (r * r / 2) * (1 + 0.8 * h * h / (r * r)));
   // radius 0: the point load itself.
   scene->SetField("d.radius", "0");
   ASSERT_EQ(d->indices.value().size(), 1u);
   EXPECT_EQ(d->indices.value()[0], centre);
+}
+
+TEST(DiscLoad, IsTheConsistentLoadOfAUniformTractionOnAFineGrid) { CheckDisc(20, 9); }
+
+TEST(DiscLoad, SpreadsOverTheCutTrianglesOfACoarseGrid) {
+  // 16.7 mm cells: no node but the centre within the 1 cm disc, yet the load is spread.
+  CheckDisc(6, 4);
 }
 
 TEST(PressTemplate, BuiltInTemplateIsTheDataFile) {

@@ -6,11 +6,12 @@
 //      <DiscLoad name="spread" position="@loader.position" triangles="@loader.triangles"
 //                nodes="57" loads="0 0 -1.2" radius="0.005"/>
 //      <ConstantForceField name="load" indices="@spread.indices" forces="@spread.forces"/>
-//    Each load F at node c goes to the surface nodes i with |p_i - p_c| <= radius whose vertex
-//    normal is within 60 degrees of c's, in proportion to their lumped area A_i (one third of
-//    the area of each incident surface triangle): f_i = F A_i / sum_k A_k. That is the
-//    consistent lumping of a uniform traction F / (sum_k A_k) over the disc. radius = 0 (or a
-//    disc holding no other node) is the point load at c.
+//    Each load F at node c becomes the consistent nodal loads of a uniform traction over the
+//    part of the surface within `radius` of c, on the triangles whose normal is within 60
+//    degrees of c's vertex normal: f_i = F int_disc N_i dA / area(disc), N_i the linear shape
+//    functions of each surface triangle, integrated on a sub-triangle grid finer than r / 16.
+//    It does not depend on how many nodes a coarse mesh puts inside the disc (there may be
+//    none but c). radius = 0 is the point load at c.
 //
 //  - CalibrationSolver: the quasi-static Newton equilibrium of StaticSolver (fem/static_newton.h:
 //    K(x_k) dx = f(x_k), exact tangent, energy line search [Wriggers, Nonlinear FEM, ch. 5])
