@@ -290,11 +290,9 @@ ControlSpec DrawControlSpec(unsigned seed) {
       break;
     }
   }
-  if (u01(rng) < 0.4) {
-    const double tilt = uniform(10, 30) * kDeg, az = uniform(0, 2 * M_PI);
-    s.load_direction =
-        Vec3(std::sin(tilt) * std::cos(az), std::sin(tilt) * std::sin(az), -std::cos(tilt));
-  }
+  // Vertical loads only: a frictionless table reacts no force along itself, so an in-plane
+  // load component would be carried by the 3-2-1 point supports alone, a singular support no
+  // real table has (the spec still takes any direction, for tests of the harness).
   s.loaded_frames = 3 + std::min(3, static_cast<int>(4 * u01(rng)));
   s.target_strain_p99 = uniform(0.03, 0.06);
   s.camera.distance = uniform(0.5, 0.8);
