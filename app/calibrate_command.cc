@@ -42,7 +42,7 @@ struct CalibrateArgs {
   bool no_align = false;
   std::string refine_alignment = "none";
   int subdivide = 0;
-  int element_order = 1;
+  int element_order = 2;
   std::string refinement_search = "linearised";
   bool point_to_point = false;
   int refine = 4;
@@ -220,6 +220,14 @@ int RunCalibrate(const CalibrateArgs& a) {
                                                : "";
       std::printf("  %-28s = %.6g +- %.3g%s\n", p.parameter.path.c_str(), p.value, p.sigma,
                   flag.c_str());
+      if (std::isfinite(p.sigma)) {
+        char shift[64] = ", discretisation not estimated";
+        if (std::isfinite(p.systematic))
+          std::snprintf(shift, sizeof shift, ", discretisation %+.3g", p.systematic);
+        const std::string sys = shift;
+        std::printf("  %-28s   95 %%: %.4g .. %.4g (noise %.3g, blocks %.3g%s)\n", "",
+                    p.interval_low, p.interval_high, p.sigma_noise, p.sigma_blocks, sys.c_str());
+      }
     }
     std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
                 1e3 * r.rms_residual, 1e3 * r.noise_sigma, out.string().c_str());
@@ -292,9 +300,11 @@ Subcommand AddCalibrateCommand(CLI::App& app) {
                   "linear tetrahedra on a coarse mesh are too stiff",
                   Between(0, 2));
   AddNumberOption(cmd, "--element-order", args->element_order,
-                  "1: linear tetrahedra; 2: quadratic (10-node) ones on the same mesh, which do "
-                  "not lock on a coarse mesh: a linear fit, then one quadratic start from its "
-                  "optimum (slower; see docs/calibration.md)",
+                  "2 (default): quadratic (10-node) tetrahedra on the recording's mesh, which do "
+                  "not lock on a coarse mesh: a linear fit, then the quadratic one from its "
+                  "optimum, whose shift from the linear one is the discretisation estimate; "
+                  "1: linear tetrahedra only (faster, biased on coarse meshes, no "
+                  "discretisation estimate; see docs/calibration.md)",
                   Between(1, 2))
       ->capture_default_str();
   cmd->add_option("--refinement-search", args->refinement_search,

@@ -4,13 +4,15 @@
 // seed, a coarse mesh, few evaluations) so that it stays short.
 //
 //  - SyntheticAccuracy: `pliant synth` recordings (calibration/synth.h: E = 7489 Pa, nu = 0.3,
-//    depth noise sigma = 1 mm at 0.6 m growing as z^2, 1 mm quantisation, 0.5 % outliers,
-//    3 mm / 2 degree misregistration, point load) calibrated with the press template set to a
-//    point load and the generator's table stiffness; mean and spread of |dE|/E and |dnu| over
-//    the seeds (10 in the full run).
-//  - ControlCylinder: the CalculiX example recording, against its truth.json.
-//  - Timing: a mesh of ~5,000 tetrahedra, 4 loaded frames of ~50,000 points each (the 20 s
-//    target), every default (3 starts, 2 threads).
+//    quadratic elements, depth noise sigma = 1 mm at 0.6 m growing as z^2, 1 mm quantisation,
+//    0.5 % outliers, 3 mm / 2 degree misregistration, point load) calibrated as the command does
+//    by default (linear fit, then quadratic by the linearised search) with the press template
+//    set to a point load and the generator's table stiffness; mean and spread of |dE|/E and
+//    |dnu| and the coverage of the 95 % intervals over the seeds (10 in the full run).
+//  - ControlCylinder/0, /1, /2: the CalculiX example recording against its truth.json with
+//    linear elements, quadratic by Nelder-Mead, quadratic by the linearised search (default).
+//  - Timing: linear elements on a mesh of ~5,000 tetrahedra, 4 loaded frames of ~50,000 points
+//    each, 3 starts, 2 threads.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
@@ -41,9 +43,15 @@ CalibrationOptions SynthFitOptions(const SynthOptions& s) {
   return o;
 }
 
+// The calibration the command runs by default (--element-order 2): the linear fit, then the
+// quadratic one from it by the linearised search.
+CalibrationResult DefaultCalibration(Recording rec, CalibrationOptions o) {
+  return CalibrateQuadratic(rec, o);
+}
+
 void SyntheticAccuracy(benchmark::State& state) {
   const int seeds = Full() ? 10 : 1;
-  std::vector<double> de, dnu, secs, evals;
+  std::vector<double> de, dnu, secs, evals, in_e, in_nu;
   for (auto _ : state) {
     de.clear();
     dnu.clear();
@@ -51,19 +59,24 @@ void SyntheticAccuracy(benchmark::State& state) {
       SynthOptions s;
       s.seed = seed;
       s.noise_at_0_6m = 0.001;
+      s.element_order = 2;  // the truth: quadratic elements, as the default fit
       if (!Full()) s.element_size = 0.012, s.stride = 3;
       const SynthResult synth = MakeSyntheticRecording(s);
-      const CalibrationResult r = Calibrate(synth.recording, SynthFitOptions(s));
-      de.push_back(std::abs(r.parameters[0].value / s.young_modulus - 1));
-      dnu.push_back(std::abs(r.parameters[1].value - s.poisson_ratio));
+      const CalibrationResult r = DefaultCalibration(synth.recording, SynthFitOptions(s));
+      const ParameterFit& pe = r.parameters[0];
+      const ParameterFit& pn = r.parameters[1];
+      de.push_back(std::abs(pe.value / s.young_modulus - 1));
+      dnu.push_back(std::abs(pn.value - s.poisson_ratio));
+      in_e.push_back(pe.interval_low <= s.young_modulus && s.young_modulus <= pe.interval_high);
+      in_nu.push_back(pn.interval_low <= s.poisson_ratio && s.poisson_ratio <= pn.interval_high);
       secs.push_back(r.seconds);
       evals.push_back(r.evaluations);
-      std::printf("seed %2d: E = %8.1f (%+.2f %%)  nu = %.4f (%+.4f)  sigma_E %.1f  sigma_nu %.4f  "
-                  "noise %.2f mm  rms %.2f mm  %d evals %.1f s\n",
-                  seed, r.parameters[0].value, 100 * (r.parameters[0].value / s.young_modulus - 1),
-                  r.parameters[1].value, r.parameters[1].value - s.poisson_ratio,
-                  r.parameters[0].sigma, r.parameters[1].sigma, 1e3 * r.noise_sigma,
-                  1e3 * std::sqrt(r.error), r.evaluations, r.seconds);
+      std::printf("seed %2d: E = %8.1f (%+.2f %%, 95 %% %.0f..%.0f)  nu = %.4f (%+.4f, 95 %% "
+                  "%.3f..%.3f)  noise %.2f mm  rms %.2f mm  %d solves %.1f s\n",
+                  seed, pe.value, 100 * (pe.value / s.young_modulus - 1), pe.interval_low,
+                  pe.interval_high, pn.value, pn.value - s.poisson_ratio, pn.interval_low,
+                  pn.interval_high, 1e3 * r.noise_sigma, 1e3 * r.rms_residual, r.evaluations,
+                  r.seconds);
       std::fflush(stdout);
     }
   }
@@ -83,12 +96,22 @@ void SyntheticAccuracy(benchmark::State& state) {
   state.counters["mean_dnu"] = mean(dnu);
   state.counters["sd_dnu"] = sd(dnu);
   state.counters["max_dnu"] = *std::max_element(dnu.begin(), dnu.end());
+  state.counters["coverage_E"] = mean(in_e);
+  state.counters["coverage_nu"] = mean(in_nu);
   state.counters["mean_seconds"] = mean(secs);
   state.counters["mean_evaluations"] = mean(evals);
 }
 BENCHMARK(SyntheticAccuracy)->Unit(benchmark::kSecond)->Iterations(1);
 
+// The CalculiX control cylinder by each method: 0 linear tetrahedra (Nelder-Mead), 1 quadratic
+// by Nelder-Mead over the real error, 2 quadratic by the linearised search (the default).
 void ControlCylinder(benchmark::State& state) {
+  const int method = static_cast<int>(state.range(0));
+  if (method == 1 && !Full()) {  // full run only (two minutes): no figures
+    for (auto _ : state) {
+    }
+    return;
+  }
   const std::string dir = std::string(PLIANT_DATA_DIR) + "/example-recordings/";
   const Recording rec = LoadRecording(dir + "control-cylinder");
   std::ifstream in(dir + "control-cylinder.truth.json");
@@ -96,20 +119,27 @@ void ControlCylinder(benchmark::State& state) {
   const double e = truth["material"]["E"], nu = truth["material"]["nu"];
   CalibrationOptions o;
   if (!Full()) o.optimizer.starts = 1, o.optimizer.max_evaluations = 10;
+  o.refinement_search = method == 1 ? SearchMethod::kNelderMead : SearchMethod::kLinearisedModel;
   CalibrationResult r;
-  for (auto _ : state) r = Calibrate(rec, o);
-  std::printf("control-cylinder: E = %.1f (truth %.1f, %+.2f %%)  nu = %.4f (truth %.4f, %+.4f)  "
-              "rms %.3f mm, noise %.3f mm\n",
-              r.parameters[0].value, e, 100 * (r.parameters[0].value / e - 1),
-              r.parameters[1].value, nu, r.parameters[1].value - nu, 1e3 * std::sqrt(r.error),
-              1e3 * r.noise_sigma);
-  state.counters["dE_rel"] = r.parameters[0].value / e - 1;
-  state.counters["dnu"] = r.parameters[1].value - nu;
-  state.counters["rms_mm"] = 1e3 * std::sqrt(r.error);
+  for (auto _ : state) r = method == 0 ? Calibrate(rec, o) : DefaultCalibration(rec, o);
+  const ParameterFit& pe = r.parameters[0];
+  const ParameterFit& pn = r.parameters[1];
+  std::printf("control-cylinder (%s): E = %.1f (truth %.1f, %+.2f %%, 95 %% %.0f..%.0f)  nu = "
+              "%.4f (truth %.4f, %+.4f, 95 %% %.3f..%.3f)  rms %.3f mm, noise %.3f mm, %.1f s\n",
+              method == 0 ? "linear" : method == 1 ? "quadratic, Nelder-Mead" : "quadratic, linearised",
+              pe.value, e, 100 * (pe.value / e - 1), pe.interval_low, pe.interval_high, pn.value,
+              nu, pn.value - nu, pn.interval_low, pn.interval_high, 1e3 * r.rms_residual,
+              1e3 * r.noise_sigma, r.seconds);
+  state.counters["dE_rel"] = pe.value / e - 1;
+  state.counters["dnu"] = pn.value - nu;
+  state.counters["E_inside_95"] = pe.interval_low <= e && e <= pe.interval_high;
+  state.counters["nu_inside_95"] = pn.interval_low <= nu && nu <= pn.interval_high;
+  state.counters["rms_mm"] = 1e3 * r.rms_residual;
   state.counters["noise_mm"] = 1e3 * r.noise_sigma;
   state.counters["evaluations"] = r.evaluations;
+  state.counters["seconds"] = r.seconds;
 }
-BENCHMARK(ControlCylinder)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(ControlCylinder)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kSecond)->Iterations(1);
 
 void Timing(benchmark::State& state) {
   SynthOptions s;

@@ -15,11 +15,14 @@
 #include <sstream>
 #include <thread>
 
+#include <unistd.h>
+
 #include "pliant/calibration/visibility.h"
 #include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/core/field_traits.h"
 #include "pliant/fem/blas_threads.h"
+#include "pliant/fem/mesh_io.h"
 #include "pliant/fem/mesh_refine.h"
 #include "pliant/fem/mesh_topology.h"
 #include "pliant/fem/thread_pool.h"
@@ -39,6 +42,8 @@ using core::StrCat;
 namespace {
 
 constexpr double kHuge = 1e300;
+// A Poisson ratio whose 95 % interval is wider than this is called not identifiable.
+constexpr double kPoissonValley = 0.15;
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -328,6 +333,14 @@ Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
 }
 
 void UseQuadraticElements(Recording& recording, CalibrationOptions& options) {
+  // The scenes' loaders read the linear mesh from the file and promote it themselves: a
+  // recording built in memory gets its linear mesh written first.
+  if (recording.mesh_file.empty() || !std::filesystem::is_regular_file(recording.mesh_file)) {
+    static std::atomic<int> counter{0};
+    recording.mesh_file = std::filesystem::temp_directory_path() /
+                          StrCat("pliant-calibration-linear-", ::getpid(), "-", counter++, ".msh");
+    fem::WriteGmshMesh(recording.mesh, recording.mesh_file);
+  }
   recording.mesh = fem::QuadraticTetMesh(recording.mesh);
   options.sets.emplace_back("object/loader.elementOrder", "2");
 }
@@ -352,6 +365,8 @@ CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& o
   second.optimizer.starts = 1;
   second.optimizer.initial_step = step;
   second.search = options.refinement_search;
+  second.coarser_values.clear();
+  for (const auto& p : first.parameters) second.coarser_values.push_back(p.value);
   CalibrationResult r = Calibrate(recording, second);
   r.warnings.insert(r.warnings.begin(), first.warnings.begin(), first.warnings.end());
   if (linear != nullptr) *linear = first;
@@ -500,6 +515,19 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   std::vector<std::vector<bool>> last_vis, last_loose;
   const std::size_t nf = loaded.size();
   std::vector<double> vis_seconds(pool.size()), error_seconds(pool.size());
+  // Spatial blocks for the uncertainty (step 6): the cells of a 3 x 3 x 3 grid over the rest
+  // mesh's box, one block per cell over all frames. While want_blocks is set, each frame's
+  // share of e is summed per block into last_blocks.
+  constexpr int kBlocks = 27;
+  auto block_of = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d r = (p - box.min()).cwiseQuotient(box.sizes().cwiseMax(1e-12));
+    int index = 0;
+    for (int a = 2; a >= 0; --a)
+      index = 3 * index + std::clamp(static_cast<int>(std::floor(3 * r[a])), 0, 2);
+    return index;
+  };
+  bool want_blocks = false;
+  std::vector<std::vector<double>> last_blocks(loaded.size());
   // Per frame, on the thread that solved it: X_V, then eq. (4).
   auto after_frame = [&](int k, const FrameSimulation& s, int t) {
     auto t0 = std::chrono::steady_clock::now();
@@ -518,15 +546,32 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     }
     vis_seconds[t] += Seconds(t0);
     t0 = std::chrono::steady_clock::now();
+    std::vector<Eigen::Vector3d> model_points;  // X_V, for the blocks
     if (options.point_to_plane) {
       // The second term's surface: every triangle with a vertex the camera may see (a
       // silhouette triangle is partly in the cloud).
-      last_res[k] = SurfaceChamferError(refined.Surface(s.positions, vis), cloud_distances[k],
-                                        s.positions, TrianglesSeen(boundary, loose), trees[k],
-                                        options.alpha);
+      SurfacePoints model_x = refined.Surface(s.positions, vis);
+      last_res[k] = SurfaceChamferError(model_x, cloud_distances[k], s.positions,
+                                        TrianglesSeen(boundary, loose), trees[k], options.alpha);
+      if (want_blocks) model_points = std::move(model_x.points);
     } else {
-      last_res[k] = ChamferError(refined.Points(s.positions, vis),
-                                 refined.Points(s.positions, loose), trees[k], options.alpha);
+      model_points = refined.Points(s.positions, vis);
+      last_res[k] = ChamferError(model_points, refined.Points(s.positions, loose), trees[k],
+                                 options.alpha);
+    }
+    if (want_blocks) {
+      // This frame's share of e per block: each term's squared residuals over its count.
+      const ChamferResult& c = last_res[k];
+      std::vector<double>& b = last_blocks[k];
+      b.assign(kBlocks, 0.0);
+      for (std::size_t i = 0; i < model_points.size() && i < c.vertex_residual.size(); ++i)
+        if (std::isfinite(c.vertex_residual[i]))
+          b[block_of(model_points[i])] += c.vertex_residual[i] * c.vertex_residual[i] /
+                                          std::max(1, c.n_visible);
+      const Cloud& cloud = filtered[loaded[k]];
+      for (std::size_t j = 0; j < cloud.size() && j < c.cloud_residual.size(); ++j)
+        b[block_of(cloud[j])] += options.alpha * c.cloud_residual[j] * c.cloud_residual[j] /
+                                 std::max(1, c.n_cloud);
     }
     error_seconds[t] += Seconds(t0);
     last_vis[k] = std::move(vis);
@@ -649,12 +694,42 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     Log(options, StrCat("linearised search: ", ls.iterations, " iterations, ", ls.solves,
                         " solves, ", ls.model_evaluations, " model evaluations",
                         ls.converged ? ", converged" : ls.failed ? ", no equilibrium" : ""));
+    for (const auto& row : ls.trace)
+      Log(options, StrCat("  iteration ", row.iteration, ": solves ", row.evaluation, ", e ",
+                          row.best, " (trial ", row.worst, ") at ", row.best_u.transpose()));
     result.search_converged = ls.converged;
     if (!ls.converged && !ls.stopped)
       result.warnings.push_back(
           ls.failed ? "the linearised search found no equilibrium at its start or a sensitivity"
                     : StrCat("the linearised search did not converge in ", ls.iterations,
                              " iterations"));
+    if (!ls.converged && !ls.stopped && ls.u.size() == dim) {
+      // Where the shapes are far from linear in the parameters (large strains, contact
+      // changes) the trust region may crawl: Nelder-Mead over the real error finishes from the
+      // best point, and the Hessian comes from solves.
+      Log(options, "linearised search not converged: Nelder-Mead from its best point");
+      NelderMeadOptions rest = nm;
+      rest.starts = 1;
+      rest.centres = {ls.u};
+      rest.initial_step = std::min(nm.initial_step, 0.05);
+      const int offset = ls.solves;
+      NelderMeadResult m = MinimizeNelderMead(
+          evaluate, dim, rest, [&](int start, int evaluation, double value, double best) {
+            if (on_evaluation) on_evaluation(start, offset + evaluation, value, best);
+          });
+      for (auto& row : m.trace) row.evaluation += offset;
+      m.trace.insert(m.trace.begin(), ls.trace.begin(), ls.trace.end());
+      m.evaluations += ls.solves;
+      if (!m.starts.empty()) {
+        m.starts.front().u0 = start;
+        m.starts.front().evaluations += ls.solves;
+      }
+      if (ls.value < m.value) {  // Nelder-Mead starts at ls.u: it cannot end higher
+        m.u = ls.u;
+        m.value = ls.value;
+      }
+      return m;
+    }
     shape_model = ls.model;
     NelderMeadResult out;
     out.u = ls.u;
@@ -887,18 +962,89 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   // Hessian over 2 is the Gauss-Newton information per residual.
   if (pd && result.residual_count > 0)
     result.covariance = sigma2 / result.residual_count * (hn / (2 * (1 + options.alpha))).inverse();
+  // Correlated residuals: the sandwich over spatial blocks [White 1982; Liang & Zeger 1986,
+  // clustered], Cov = H^-1 (sum_b g_b g_b^T) H^-1 b / (b - n), g_b the gradient of block b's
+  // share of e by central differences on the stencil's centre (with the linearised search the
+  // model's shapes there, else solves). Residuals that share a model error are correlated over
+  // a block, which the depth-noise formula treats as independent.
+  result.covariance_blocks =
+      Eigen::MatrixXd::Constant(dim, dim, std::numeric_limits<double>::quiet_NaN());
+  if (pd && !stencil_failed) {
+    std::vector<Eigen::VectorXd> gb(kBlocks, Eigen::VectorXd::Zero(dim));
+    // The optimum's frames, kept for the outputs.
+    const auto sims = last_sims;
+    const auto res = last_res;
+    const auto vis = last_vis, loose = last_loose;
+    want_blocks = true;
+    const bool model = !shape_model.empty();
+    for (int k = 0; k < dim; ++k)
+      for (const double sign : {1.0, -1.0}) {
+        Eigen::VectorXd u = c;
+        u[k] += sign * h;
+        if (model) {
+          shape_error(shape_model.Shapes(u));
+        } else {
+          evaluate(u);
+          ++evaluations;
+        }
+        for (std::size_t f = 0; f < nf; ++f)
+          for (int b = 0; b < kBlocks && b < static_cast<int>(last_blocks[f].size()); ++b)
+            gb[b][k] += sign * last_blocks[f][b] /
+                        (2 * h * fit[k].NaturalPerUnit() * static_cast<double>(nf));
+      }
+    want_blocks = false;
+    Eigen::MatrixXd meat = Eigen::MatrixXd::Zero(dim, dim);
+    result.blocks = 0;
+    for (const auto& g : gb)
+      if (g.squaredNorm() > 0) {
+        meat += g * g.transpose();
+        ++result.blocks;
+      }
+    if (result.blocks >= dim + 2) {
+      const Eigen::MatrixXd hinv = hn.inverse();
+      result.covariance_blocks = hinv * meat * hinv * result.blocks / (result.blocks - dim);
+    }
+    last_sims = sims;
+    last_res = res;
+    last_vis = vis;
+    last_loose = loose;
+    result.evaluations = evaluations;
+  }
   for (int k = 0; k < dim; ++k) {
     ParameterFit p;
     p.parameter = fit[k];
     p.value = fit[k].FromUnit(u_best[k]);
-    const double s_nat = std::sqrt(std::max(0.0, result.covariance(k, k)));
-    if (fit[k].scale == ParameterScale::kLog) {
+    const bool log = fit[k].scale == ParameterScale::kLog;
+    auto units = [&](double s_nat) { return log ? s_nat * p.value : s_nat; };
+    const double s_noise = std::sqrt(std::max(0.0, result.covariance(k, k)));
+    const double s_blocks = std::sqrt(std::max(0.0, result.covariance_blocks(k, k)));
+    const double s_stat = std::isfinite(s_blocks) ? std::max(s_noise, s_blocks) : s_noise;
+    // The discretisation estimate: the shift from the coarser model's fit.
+    double s_sys = 0;
+    if (static_cast<int>(options.coarser_values.size()) == dim) {
+      const double coarse = options.coarser_values[k];
+      s_sys = log ? std::abs(std::log(p.value / coarse)) : std::abs(p.value - coarse);
+      p.systematic = p.value - coarse;
+    }
+    const double s_nat = std::hypot(s_stat, s_sys);
+    p.sigma_noise = units(s_noise);
+    p.sigma_blocks = std::isfinite(s_blocks) ? units(s_blocks) : s_blocks;
+    p.sigma_statistical = units(s_stat);
+    if (log) {
       p.relative_sigma = s_nat;  // sigma of ln p
       p.sigma = s_nat * p.value;
+      p.interval_low = std::max(fit[k].lower, p.value * std::exp(-1.96 * s_nat));
+      p.interval_high = std::min(fit[k].upper, p.value * std::exp(1.96 * s_nat));
     } else {
       p.sigma = s_nat;
       p.relative_sigma = p.value != 0 ? s_nat / std::abs(p.value)
                                       : std::numeric_limits<double>::infinity();
+      p.interval_low = std::max(fit[k].lower, p.value - 1.96 * s_nat);
+      p.interval_high = std::min(fit[k].upper, p.value + 1.96 * s_nat);
+    }
+    if (!std::isfinite(s_nat)) {
+      p.interval_low = fit[k].lower;
+      p.interval_high = fit[k].upper;
     }
     // At a bound: within two stopping steps of it (Nelder-Mead stops up to xtol short of a
     // bound it presses against), or the stencil's quadratic model has its minimum along this
@@ -922,6 +1068,13 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     } else if (fit[k].scale == ParameterScale::kLog && p.relative_sigma > 0.5) {
       p.identifiable = false;
       p.note = "relative uncertainty above 50 %";
+    } else if (fit[k].path.ends_with(".poissonRatio") &&
+               p.interval_high - p.interval_low > kPoissonValley) {
+      p.identifiable = false;
+      char width[32];
+      std::snprintf(width, sizeof width, "%.2f", p.interval_high - p.interval_low);
+      p.note = StrCat("the 95 % interval spans ", width, " of nu (more than ", kPoissonValley,
+                      "): the recording leaves a valley along nu");
     }
     if (p.at_bound)
       p.note += std::string(p.note.empty() ? "" : "; ") + "the optimum is at a search bound";
@@ -1040,6 +1193,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   j["recording"] = rec.dir.string();
   j["template"] = options.template_xml.empty() ? "built-in press.xml" : options.template_name;
   j["alpha"] = options.alpha;
+  auto finite_or_null = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
   json params = json::array();
   for (const auto& p : r.parameters) {
     params.push_back({{"field", p.parameter.path},
@@ -1047,6 +1201,11 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                       {"sigma", std::isfinite(p.sigma) ? json(p.sigma) : json(nullptr)},
                       {"relative_sigma",
                        std::isfinite(p.relative_sigma) ? json(p.relative_sigma) : json(nullptr)},
+                      {"sigma_noise", finite_or_null(p.sigma_noise)},
+                      {"sigma_blocks", finite_or_null(p.sigma_blocks)},
+                      {"sigma_statistical", finite_or_null(p.sigma_statistical)},
+                      {"systematic", finite_or_null(p.systematic)},
+                      {"interval_95", json::array({p.interval_low, p.interval_high})},
                       {"identifiable", p.identifiable},
                       {"at_bound", p.at_bound},
                       {"note", p.note},
@@ -1119,21 +1278,38 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     m.push_back(row);
   }
   j["alignment"]["cloud_to_model"] = m;
-  json h = json::array(), cov = json::array();
+  json h = json::array(), cov = json::array(), cov_blocks = json::array();
   for (int a = 0; a < r.hessian.rows(); ++a) {
-    json hr = json::array(), cr = json::array();
+    json hr = json::array(), cr = json::array(), br = json::array();
     for (int b = 0; b < r.hessian.cols(); ++b) {
       hr.push_back(r.hessian(a, b));
-      cr.push_back(std::isfinite(r.covariance(a, b)) ? json(r.covariance(a, b)) : json(nullptr));
+      cr.push_back(finite_or_null(r.covariance(a, b)));
+      br.push_back(r.covariance_blocks.rows() == r.hessian.rows()
+                       ? finite_or_null(r.covariance_blocks(a, b))
+                       : json(nullptr));
     }
     h.push_back(hr);
     cov.push_back(cr);
+    cov_blocks.push_back(br);
   }
-  j["uncertainty"] = {{"coordinates", "ln(value) for log-scaled, value for linear"},
-                      {"hessian", h},
-                      {"covariance", cov},
-                      {"residual_count", r.residual_count},
-                      {"formula", "Cov = sigma^2 / N (H / 2)^-1"}};
+  j["uncertainty"] = {
+      {"coordinates", "ln(value) for log-scaled, value for linear"},
+      {"hessian", h},
+      {"hessian_from", r.search == SearchMethod::kLinearisedModel
+                           ? "the linearised shapes at the optimum (Gauss-Newton)"
+                           : "solves at the stencil points"},
+      {"covariance", cov},
+      {"residual_count", r.residual_count},
+      {"formula", "Cov = sigma^2 / N (H / 2)^-1"},
+      {"covariance_blocks", cov_blocks},
+      {"blocks", r.blocks},
+      {"formula_blocks", "Cov_b = H^-1 (sum_b g_b g_b^T) H^-1 b / (b - n)"},
+      {"total", "sigma = sqrt(max(sigma_noise, sigma_blocks)^2 + systematic^2) in natural "
+                "coordinates; interval_95 = value -+ 1.96 sigma (log: value exp(-+1.96 "
+                "sigma)), inside the bounds"}};
+  j["search"] = r.search == SearchMethod::kLinearisedModel ? "linearised" : "nelder-mead";
+  j["model_evaluations"] = r.model_evaluations;
+  j["search_converged"] = r.search_converged;
   j["warnings"] = r.warnings;
   j["complete"] = r.complete;
   if (!r.complete) j["stopped_by"] = r.stopped_by;

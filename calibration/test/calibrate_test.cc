@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "pliant/calibration/synth.h"
@@ -26,6 +27,8 @@ const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 
 struct Truth {
   double e = 8000, nu = 0.35;
   Eigen::Isometry3d misregistration = Eigen::Isometry3d::Identity();
+  double noise = 0;  ///< m, isotropic Gaussian noise on every cloud point (seeded)
+  unsigned seed = 7;
 };
 
 // A 6 x 5 x 5 cm box on the table, two loaded frames, seen from 0.5 m; simulated with
@@ -83,7 +86,11 @@ Recording MakeRecording(const std::filesystem::path& dir, const Truth& truth,
   for (int k = 0; k < 3; ++k) {
     const auto& x = k == 0 ? model.mesh.points : sims[k - 1].positions;
     Cloud c = SampleSurface(x, boundary, view.Visible(x), 20000, 11 + k);
-    for (auto& p : c) p = truth.misregistration * p;
+    std::mt19937_64 rng(truth.seed + k);
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (auto& p : c)
+      p = truth.misregistration * p +
+          truth.noise * Eigen::Vector3d(gauss(rng), gauss(rng), gauss(rng));
     r.frames[k].cloud = std::move(c);
     r.frames[k].cloud_file = dir / (r.frames[k].name + ".ply");
   }
@@ -190,6 +197,93 @@ TEST(Calibrate, RecoversTheParametersOfAQuadraticTemplateExactly) {
   auto scene = core::Scene::LoadFile((out / "calibrated.xml").string());
   scene->Init();
   EXPECT_EQ(scene->FindField("object/loader.elementOrder")->ValueString(), "2");
+}
+
+// The default path (a linear fit, then the quadratic one by the linearised search) on data
+// made with quadratic elements: the truth recovered, the linearised search converged in few
+// solves, the discretisation shift equal to the difference of the two fits and larger than
+// the quadratic fit's error, and the 95 % interval around the truth.
+TEST(Calibrate, TheQuadraticFitByTheLinearisedSearchRecoversTheTruthAndItsShift) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+  Truth truth;
+  truth.nu = 0.42;
+  const auto dir =
+      std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "quadratic_default";
+  Recording rec = MakeRecording(dir, truth, /*quadratic=*/true);
+  CalibrationOptions o;
+  o.linearised.xtol = 1e-4;
+  o.log = [](const std::string& line) { std::printf("calibrate: %s\n", line.c_str()); };
+  CalibrationResult linear;
+  const CalibrationResult r = CalibrateQuadratic(rec, o, &linear);
+  EXPECT_EQ(r.search, SearchMethod::kLinearisedModel);
+  EXPECT_GT(r.model_evaluations, 0);
+  EXPECT_LT(r.evaluations, 90);  // solves (Nelder-Mead alone: over 100 to this tolerance)
+  EXPECT_NEAR(r.parameters[0].value / truth.e, 1.0, 3e-3);
+  EXPECT_NEAR(r.parameters[1].value, truth.nu, 0.004);
+  for (int k = 0; k < 2; ++k) {
+    const ParameterFit& p = r.parameters[k];
+    EXPECT_DOUBLE_EQ(p.systematic, p.value - linear.parameters[k].value);
+    const double t = k == 0 ? truth.e : truth.nu;
+    EXPECT_GT(std::abs(p.systematic), 3 * std::abs(p.value - t)) << p.parameter.path;
+    EXPECT_LE(p.interval_low, t) << p.parameter.path;
+    EXPECT_GE(p.interval_high, t) << p.parameter.path;
+    // The total includes the shift (natural coordinates: ln E, nu).
+    const double shift_nat = k == 0 ? std::log(p.value / linear.parameters[k].value)
+                                    : p.systematic;
+    EXPECT_GE((k == 0 ? p.relative_sigma : p.sigma) * (1 + 1e-12), std::abs(shift_nat));
+  }
+}
+
+// With independent noise on a recording the model reproduces exactly, brute force over noise
+// seeds (six recordings that differ only in their noise) against the reported sigmas: the
+// statistical sigma must not be smaller than the real scatter (for either parameter), and the
+// block sandwich must predict the scatter of E. (It underestimates that of nu several times,
+// docs/calibration.md "Known limitations": hence the larger of the two is reported.)
+TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+  constexpr int kSeeds = 6;
+  std::vector<double> values[2], sigmas[2], noise_sigmas[2];
+  for (int seed = 0; seed < kSeeds; ++seed) {
+    Truth truth;
+    truth.noise = 1e-3;
+    truth.seed = 100 + 10 * seed;
+    const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" /
+                     ("noisy-" + std::to_string(seed));
+    const Recording rec = MakeRecording(dir, truth);
+    CalibrationOptions o;
+    o.optimizer.starts = 1;
+    o.align = false;
+    const CalibrationResult r = Calibrate(rec, o);
+    EXPECT_GE(r.blocks, 4);
+    for (int k = 0; k < 2; ++k) {
+      const ParameterFit& p = r.parameters[k];
+      ASSERT_TRUE(std::isfinite(p.sigma_blocks)) << p.parameter.path;
+      EXPECT_DOUBLE_EQ(p.sigma_statistical, std::max(p.sigma_noise, p.sigma_blocks));
+      EXPECT_TRUE(std::isnan(p.systematic));  // linear elements: no finer model
+      EXPECT_DOUBLE_EQ(p.sigma, p.sigma_statistical);
+      values[k].push_back(p.value);
+      sigmas[k].push_back(p.sigma_blocks);
+      noise_sigmas[k].push_back(p.sigma_noise);
+    }
+  }
+  for (int k = 0; k < 2; ++k) {
+    double mean = 0, var = 0, sigma = 0, noise_sigma = 0;
+    for (double s : noise_sigmas[k]) noise_sigma += s / kSeeds;
+    for (double v : values[k]) mean += v / kSeeds;
+    for (double v : values[k]) var += (v - mean) * (v - mean) / (kSeeds - 1);
+    for (double s : sigmas[k]) sigma += s / kSeeds;
+    const double ratio = std::sqrt(var) / sigma;
+    std::printf("parameter %d: scatter %.4g, mean sigma_blocks %.4g (ratio %.2f), mean "
+                "sigma_noise %.4g\n", k, std::sqrt(var), sigma, ratio, noise_sigma);
+    double statistical = 0;
+    for (int i = 0; i < kSeeds; ++i) statistical += std::max(sigmas[k][i], noise_sigmas[k][i]) / kSeeds;
+    // Six samples: the sample sd is within [0.45, 1.6] of the true one at 95 %.
+    EXPECT_LT(std::sqrt(var) / statistical, 1.6) << "parameter " << k;
+    if (k == 0) {
+      EXPECT_GT(ratio, 0.4);
+      EXPECT_LT(ratio, 2.0);
+    }
+  }
 }
 
 // A Newton capped at one iteration finds no equilibrium from the rest shape: those

@@ -26,6 +26,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,10 @@ struct CalibrationOptions {
   /// The search of CalibrateQuadratic's quadratic stage (its linear stage uses `search`).
   SearchMethod refinement_search = SearchMethod::kLinearisedModel;
   LinearisedSearchOptions linearised;  ///< its stop is optimizer.stop
+  /// The next coarser model's fitted values (one per fitted field; CalibrateQuadratic passes
+  /// the linear fit's): their difference from this fit is its discretisation estimate
+  /// (ParameterFit::systematic). Empty: none.
+  std::vector<double> coarser_values;
   CloudFilterOptions filter;
   IcpOptions icp;
   bool align = true;                 ///< false: trust the recording's registration
@@ -120,8 +125,18 @@ struct FrameFit {
 struct ParameterFit {
   FitParameter parameter;
   double value = 0;          ///< fitted (physical units of the field)
-  double sigma = 0;          ///< 1-sigma uncertainty, same units (inf: not determined)
-  double relative_sigma = 0;  ///< sigma / |value|
+  /// 1-sigma uncertainty, same units (inf: not determined): the statistical and the
+  /// systematic parts added in quadrature in natural coordinates (ln p for log parameters).
+  double sigma = 0;
+  double relative_sigma = 0;  ///< sigma / |value| (log parameters: the sigma of ln p)
+  /// The parts, 1-sigma, same units. Noise: depth noise alone, independent residuals.
+  /// Blocks: the sandwich over spatial blocks (residuals correlated within a block, e.g. by
+  /// model error; NaN: fewer blocks than parameters + 2). Statistical: the larger of the two.
+  double sigma_noise = 0, sigma_blocks = 0, sigma_statistical = 0;
+  /// Discretisation: the fit's shift from the next coarser model's (quadratic minus linear
+  /// tetrahedra on the same mesh), used as a 1-sigma systematic; NaN: not estimated.
+  double systematic = std::numeric_limits<double>::quiet_NaN();
+  double interval_low = 0, interval_high = 0;  ///< 95 % interval of sigma, inside the bounds
   bool identifiable = true;
   bool at_bound = false;
   std::string note;
@@ -163,7 +178,11 @@ struct CalibrationResult {
   Eigen::Matrix<double, 6, 1> alignment_spectrum = Eigen::Matrix<double, 6, 1>::Zero();
   std::string alignment_frame;
   Eigen::MatrixXd hessian;     ///< natural coordinates
-  Eigen::MatrixXd covariance;  ///< natural coordinates
+  Eigen::MatrixXd covariance;  ///< natural coordinates, depth noise alone
+  /// Natural coordinates: H^-1 (sum_b g_b g_b^T) H^-1 b / (b - n), g_b the gradient of block
+  /// b's share of e (a cell of a 3 x 3 x 3 grid over the mesh's box, all frames), b blocks.
+  Eigen::MatrixXd covariance_blocks;
+  int blocks = 0;              ///< blocks with residuals
   int residual_count = 0;      ///< N of the covariance formula
   std::vector<std::string> warnings;
   /// false: stopped (CalibrationOptions::optimizer.stop) before the end. `parameters` then hold

@@ -38,7 +38,7 @@ struct LinearisedSearchOptions {
   /// Converged when the model's minimiser is within xtol (unit cube, max norm) of the current
   /// point, or the trust region has shrunk below it.
   double xtol = 1e-3;
-  int max_iterations = 12;
+  int max_iterations = 20;
   /// Index of the parameter along which the displacement scales as 1/value (a log-scaled
   /// Young's modulus), -1 for none; and its d(ln value)/du.
   int scaled_parameter = -1;
