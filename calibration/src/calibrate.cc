@@ -1018,7 +1018,14 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     auto units = [&](double s_nat) { return log ? s_nat * p.value : s_nat; };
     const double s_noise = std::sqrt(std::max(0.0, result.covariance(k, k)));
     const double s_blocks = std::sqrt(std::max(0.0, result.covariance_blocks(k, k)));
-    const double s_stat = std::isfinite(s_blocks) ? std::max(s_noise, s_blocks) : s_noise;
+    // A residual above the noise says the model misses something the noise formula does not
+    // count: the statistical sigma is scaled by their ratio (the Birge ratio, the square root
+    // of the reduced chi-square; Birge 1932), never shrunk by it.
+    const double birge = result.noise_sigma > 0
+                             ? std::max(1.0, result.rms_residual / result.noise_sigma)
+                             : 1.0;
+    const double s_stat =
+        birge * (std::isfinite(s_blocks) ? std::max(s_noise, s_blocks) : s_noise);
     // The discretisation estimate: the shift from the coarser model's fit.
     double s_sys = 0;
     if (static_cast<int>(options.coarser_values.size()) == dim) {
@@ -1076,8 +1083,12 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       p.note = StrCat("the 95 % interval spans ", width, " of nu (more than ", kPoissonValley,
                       "): the recording leaves a valley along nu");
     }
-    if (p.at_bound)
-      p.note += std::string(p.note.empty() ? "" : "; ") + "the optimum is at a search bound";
+    if (p.at_bound) {
+      // The interval is clipped at the bound the data pushes against: no honest width.
+      p.identifiable = false;
+      p.note += std::string(p.note.empty() ? "" : "; ") +
+                "the optimum is at a search bound (the interval is clipped there)";
+    }
     result.parameters.push_back(p);
   }
 

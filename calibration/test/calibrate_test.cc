@@ -258,7 +258,10 @@ TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
     for (int k = 0; k < 2; ++k) {
       const ParameterFit& p = r.parameters[k];
       ASSERT_TRUE(std::isfinite(p.sigma_blocks)) << p.parameter.path;
-      EXPECT_DOUBLE_EQ(p.sigma_statistical, std::max(p.sigma_noise, p.sigma_blocks));
+      const double birge = std::max(1.0, r.rms_residual / r.noise_sigma);
+      EXPECT_NEAR(p.sigma_statistical, birge * std::max(p.sigma_noise, p.sigma_blocks),
+                  1e-12 * p.sigma_statistical);
+      EXPECT_LT(birge, 1.2);  // an exact model: the residual is the noise
       EXPECT_TRUE(std::isnan(p.systematic));  // linear elements: no finer model
       EXPECT_DOUBLE_EQ(p.sigma, p.sigma_statistical);
       values[k].push_back(p.value);
