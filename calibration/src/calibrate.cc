@@ -53,6 +53,20 @@ void Log(const CalibrationOptions& o, const std::string& s) {
   if (o.log) o.log(s);
 }
 
+// Positions as one 3N vector (the linearised search's shapes) and back.
+Eigen::VectorXd Flatten(const std::vector<Eigen::Vector3d>& x) {
+  Eigen::VectorXd out(3 * static_cast<Eigen::Index>(x.size()));
+  for (std::size_t i = 0; i < x.size(); ++i)
+    out.segment<3>(3 * static_cast<Eigen::Index>(i)) = x[i];
+  return out;
+}
+std::vector<Eigen::Vector3d> Unflatten(const Eigen::VectorXd& x) {
+  std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(x.size() / 3));
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = x.segment<3>(3 * static_cast<Eigen::Index>(i));
+  return out;
+}
+
 Cloud Transform(const Eigen::Isometry3d& t, const Cloud& c) {
   Cloud out;
   out.reserve(c.size());
@@ -622,9 +636,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     last_loose.assign(nf, {});
     std::vector<FrameSimulation> sims(nf);
     for (std::size_t k = 0; k < nf; ++k) {
-      sims[k].positions.resize(shapes[k].size() / 3);
-      for (std::size_t i = 0; i < sims[k].positions.size(); ++i)
-        sims[k].positions[i] = shapes[k].segment<3>(3 * static_cast<Eigen::Index>(i));
+      sims[k].positions = Unflatten(shapes[k]);
       sims[k].ok = true;
     }
     std::atomic<std::size_t> next{0};
@@ -643,12 +655,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     ++result.model_evaluations;
     return std::isfinite(total) ? total / static_cast<double>(nf) : kHuge;
   };
-  std::vector<Eigen::VectorXd> rest_shapes(nf);
-  for (auto& x : rest_shapes) {
-    x.resize(3 * static_cast<Eigen::Index>(rec.mesh.points.size()));
-    for (std::size_t i = 0; i < rec.mesh.points.size(); ++i)
-      x.segment<3>(3 * static_cast<Eigen::Index>(i)) = rec.mesh.points[i];
-  }
+  const std::vector<Eigen::VectorXd> rest_shapes(nf, Flatten(rec.mesh.points));
   // The linearised search's model at the optimum (empty with Nelder-Mead).
   LinearisedShapeModel shape_model;
   auto search = [&](const NelderMeadOptions& nm,
@@ -668,22 +675,13 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       ShapeSample s;
       if (guess != nullptr) {
         std::vector<std::vector<Eigen::Vector3d>> start(nf);
-        for (std::size_t k = 0; k < nf; ++k) {
-          start[k].resize((*guess)[k].size() / 3);
-          for (std::size_t i = 0; i < start[k].size(); ++i)
-            start[k][i] = (*guess)[k].segment<3>(3 * static_cast<Eigen::Index>(i));
-        }
+        for (std::size_t k = 0; k < nf; ++k) start[k] = Unflatten((*guess)[k]);
         sim.SetInitialShapes(std::move(start));
       }
       s.error = evaluate(u);
       s.ok = s.error < kHuge;
       s.shapes.resize(nf);
-      for (std::size_t k = 0; k < nf; ++k) {
-        const auto& p = last_sims[k].positions;
-        s.shapes[k].resize(3 * static_cast<Eigen::Index>(p.size()));
-        for (std::size_t i = 0; i < p.size(); ++i)
-          s.shapes[k].segment<3>(3 * static_cast<Eigen::Index>(i)) = p[i];
-      }
+      for (std::size_t k = 0; k < nf; ++k) s.shapes[k] = Flatten(last_sims[k].positions);
       return s;
     };
     LinearisedSearchResult ls = MinimizeLinearisedModel(

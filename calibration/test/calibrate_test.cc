@@ -242,7 +242,7 @@ TEST(Calibrate, TheQuadraticFitByTheLinearisedSearchRecoversTheTruthAndItsShift)
 TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
   constexpr int kSeeds = 6;
-  std::vector<double> values[2], sigmas[2], noise_sigmas[2];
+  std::vector<double> values[2], sigmas[2], noise_sigmas[2], statistical_sigmas[2];
   for (int seed = 0; seed < kSeeds; ++seed) {
     Truth truth;
     truth.noise = 1e-3;
@@ -267,6 +267,7 @@ TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
       values[k].push_back(p.value);
       sigmas[k].push_back(p.sigma_blocks);
       noise_sigmas[k].push_back(p.sigma_noise);
+      statistical_sigmas[k].push_back(p.sigma_statistical);
     }
   }
   for (int k = 0; k < 2; ++k) {
@@ -279,7 +280,7 @@ TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
     std::printf("parameter %d: scatter %.4g, mean sigma_blocks %.4g (ratio %.2f), mean "
                 "sigma_noise %.4g\n", k, std::sqrt(var), sigma, ratio, noise_sigma);
     double statistical = 0;
-    for (int i = 0; i < kSeeds; ++i) statistical += std::max(sigmas[k][i], noise_sigmas[k][i]) / kSeeds;
+    for (double s : statistical_sigmas[k]) statistical += s / kSeeds;
     // Six samples: the sample sd is within [0.45, 1.6] of the true one at 95 %.
     EXPECT_LT(std::sqrt(var) / statistical, 1.6) << "parameter " << k;
     if (k == 0) {
