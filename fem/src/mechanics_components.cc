@@ -151,6 +151,12 @@ void SoftBodySolverComponent::BwdInit() {
     body_->SetPlane(
         PenaltyPlane{contact->normal.value(), contact->offset.value(), contact->stiffness.value()});
   }
+  std::vector<BodyInteraction*> attached;
+  for (BodyInteractionComponent* interaction : interactions) {
+    interaction->Attach(*body_);
+    attached.push_back(interaction);
+  }
+  body_->SetInteractions(std::move(attached));
   const size_t n = mesh.points.size();
   if (state->position.value().empty()) state->position.set(mesh.points);
   if (state->velocity.value().empty()) state->velocity.set(std::vector<Vec3>(n, Vec3::Zero()));

@@ -154,6 +154,7 @@ void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
       }
     }
   }
+  for (BodyInteraction* interaction : interactions_) energy += interaction->AddForce(x, f);
   potential_energy_ = energy;
   num_contacts_ = static_cast<int>(contact_nodes_.size());
   ProjectFixed(f);
@@ -170,6 +171,7 @@ void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseM
 }
 
 void SoftBody::AddContactStiffness(double k_factor, BlockSparseMatrix& a) const {
+  for (const BodyInteraction* interaction : interactions_) interaction->AddStiffness(k_factor, a);
   if (!plane_) return;
   const Vec3& n = plane_->normal;
   const Mat3 k = (k_factor * plane_->stiffness) * n * n.transpose();

@@ -157,6 +157,15 @@ class PlaneContact final : public core::Component {
                .kind = core::FieldKind::kOutput);
 };
 
+/// A component whose forces enter a solver's body, inside its tangent (a contact response of
+/// plugins/contact): see body_interaction.h. Linked by the solvers' `interactions` field.
+class BodyInteractionComponent : public core::Component, public BodyInteraction {
+ public:
+  /// Called by the solver once its body is built (BwdInit). Throws core::InputError if the
+  /// interaction does not fit the body (e.g. a surface of another mesh).
+  virtual void Attach(const SoftBody& body) = 0;
+};
+
 /// The solver options of the XML fields, for other modules' solver components.
 LinearSolverKind ToLinearSolverKind(LinearSolverOption option);
 TangentKind ToTangentKind(TangentOption option);
@@ -172,6 +181,8 @@ class SoftBodySolverComponent : public core::Component, public core::Solver {
   PLIANT_LINK_LIST(PartialFixedConstraint, partialConstraints, "Per-axis node constraints");
   PLIANT_LINK_LIST(ConstantForceField, forces, "Constant nodal loads");
   PLIANT_LINK(PlaneContact, contact, "Optional table contact");
+  PLIANT_LINK_LIST(BodyInteractionComponent, interactions,
+                   "Forces of other modules evaluated with the body's (contact responses)");
   PLIANT_FIELD(bool, useGravity, true, "", "Apply the node's gravity through the mass");
 
   void BwdInit() override;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "pliant/fem/block_sparse_matrix.h"
+#include "pliant/fem/body_interaction.h"
 #include "pliant/fem/boundary_conditions.h"
 #include "pliant/fem/quadratic_tetrahedron_fem.h"
 #include "pliant/fem/tet_mesh.h"
@@ -45,6 +46,11 @@ class SoftBody {
   void SetPointForces(std::vector<PointForce> forces);
   void SetGravity(const Vec3& gravity, bool enabled = true);  ///< m/s^2, acts through the mass
   void SetPlane(std::optional<PenaltyPlane> plane);
+  /// Forces of another module evaluated with the body's (contact responses); not owned, must
+  /// outlive the body's use. Replaces any previous list.
+  void SetInteractions(std::vector<BodyInteraction*> interactions) {
+    interactions_ = std::move(interactions);
+  }
   /// New moduli / Poisson ratio, same mesh and method (TetrahedronFem::SetMaterial).
   void SetMaterial(const TetFemParameters& fem) {
     fem_.SetMaterial(fem);
@@ -66,7 +72,7 @@ class SoftBody {
 
   SoftBodyState RestState() const;  ///< x = rest positions, v = 0
 
-  /// f = elastic + gravity + point forces + contact at x (3N), updating the rotations and
+  /// f = elastic + gravity + point forces + contact + interactions at x (3N), updating the rotations and
   /// contact set (nodes at depth >= 0, touching included so that the tangent sees the plane)
   /// used by the next AssembleStiffness. Fixed dofs are zeroed. No allocation.
   void ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f);
@@ -108,6 +114,7 @@ class SoftBody {
   Vec3 gravity_ = Vec3::Zero();
   bool gravity_enabled_ = false;
   std::optional<PenaltyPlane> plane_;
+  std::vector<BodyInteraction*> interactions_;
   std::vector<int> contact_nodes_;
   Vec3 contact_force_ = Vec3::Zero();
   double potential_energy_ = 0;
