@@ -50,23 +50,16 @@ void RunWithGmsh(const std::function<void()>& fn) {
   }
 }
 
-TetMesh MakeCylinderMesh(const CylinderMeshSpec& spec, const core::SourceLocation& where) {
-  PLIANT_CHECK_INPUT(spec.radius > 0.0 && std::isfinite(spec.radius), where,
-                     "cylinder radius = ", spec.radius, " m must be > 0");
-  PLIANT_CHECK_INPUT(spec.height > 0.0 && std::isfinite(spec.height), where,
-                     "cylinder height = ", spec.height, " m must be > 0");
-  PLIANT_CHECK_INPUT(spec.element_size > 0.0 && std::isfinite(spec.element_size), where,
-                     "cylinder element_size = ", spec.element_size, " m must be > 0");
-  // A Delaunay mesh of edge h has about 6 V / h^3 tetrahedra (volume of a regular tet ~ h^3/8.5).
-  const double volume = std::numbers::pi * spec.radius * spec.radius * spec.height;
-  const double estimate = 6.0 * volume / std::pow(spec.element_size, 3);
-  PLIANT_CHECK_INPUT(estimate < 2e6, where, "cylinder element_size = ", spec.element_size,
-                     " m would give about ", static_cast<long>(estimate),
-                     " tetrahedra (limit 2e6): use a larger element_size");
+namespace {
 
+// Meshes the solid that `build` adds to a fresh OpenCASCADE model (sizes between size_min and
+// size_max; `build` may add a size callback), with every option that influences the result
+// set here. Returns positive tetrahedra over the nodes they use, and the boundary.
+TetMesh MeshSolid(const char* name, double size_min, double size_max, bool optimize,
+                  const std::function<void()>& build) {
   TetMesh mesh;
   RunWithGmsh([&] {
-    gmsh::model::add("pliant_cylinder");
+    gmsh::model::add(name);
     struct Remove {
       ~Remove() { gmsh::model::remove(); }
     } remove_model;
@@ -80,17 +73,18 @@ TetMesh MakeCylinderMesh(const CylinderMeshSpec& spec, const core::SourceLocatio
     gmsh::option::setNumber("Mesh.Algorithm", 6);    // Frontal-Delaunay
     gmsh::option::setNumber("Mesh.Algorithm3D", 1);  // Delaunay
     gmsh::option::setNumber("Mesh.ElementOrder", 1);
-    gmsh::option::setNumber("Mesh.Optimize", spec.optimize ? 1 : 0);
+    gmsh::option::setNumber("Mesh.Optimize", optimize ? 1 : 0);
     gmsh::option::setNumber("Mesh.OptimizeNetgen", 0);
     gmsh::option::setNumber("Mesh.MeshSizeFromPoints", 0);
     gmsh::option::setNumber("Mesh.MeshSizeFromCurvature", 0);
     gmsh::option::setNumber("Mesh.MeshSizeExtendFromBoundary", 1);
     gmsh::option::setNumber("Mesh.MeshSizeFactor", 1.0);
-    gmsh::option::setNumber("Mesh.MeshSizeMin", spec.element_size);
-    gmsh::option::setNumber("Mesh.MeshSizeMax", spec.element_size);
-    gmsh::model::occ::addCylinder(0, 0, 0, 0, 0, spec.height, spec.radius);
+    gmsh::option::setNumber("Mesh.MeshSizeMin", size_min);
+    gmsh::option::setNumber("Mesh.MeshSizeMax", size_max);
+    build();
     gmsh::model::occ::synchronize();
     gmsh::model::mesh::generate(3);
+    gmsh::model::mesh::removeSizeCallback();  // a later mesh must not inherit it
 
     std::vector<std::size_t> node_tags;
     std::vector<double> coords, params;
@@ -137,6 +131,69 @@ TetMesh MakeCylinderMesh(const CylinderMeshSpec& spec, const core::SourceLocatio
   }
   mesh.triangles = ExtractBoundary(mesh).triangles;
   return mesh;
+}
+
+}  // namespace
+
+TetMesh MakeCylinderMesh(const CylinderMeshSpec& spec, const core::SourceLocation& where) {
+  PLIANT_CHECK_INPUT(spec.radius > 0.0 && std::isfinite(spec.radius), where,
+                     "cylinder radius = ", spec.radius, " m must be > 0");
+  PLIANT_CHECK_INPUT(spec.height > 0.0 && std::isfinite(spec.height), where,
+                     "cylinder height = ", spec.height, " m must be > 0");
+  PLIANT_CHECK_INPUT(spec.element_size > 0.0 && std::isfinite(spec.element_size), where,
+                     "cylinder element_size = ", spec.element_size, " m must be > 0");
+  // A Delaunay mesh of edge h has about 6 V / h^3 tetrahedra (volume of a regular tet ~ h^3/8.5).
+  const double volume = std::numbers::pi * spec.radius * spec.radius * spec.height;
+  const double estimate = 6.0 * volume / std::pow(spec.element_size, 3);
+  PLIANT_CHECK_INPUT(estimate < 2e6, where, "cylinder element_size = ", spec.element_size,
+                     " m would give about ", static_cast<long>(estimate),
+                     " tetrahedra (limit 2e6): use a larger element_size");
+
+  return MeshSolid("pliant_cylinder", spec.element_size, spec.element_size, spec.optimize, [&] {
+    gmsh::model::occ::addCylinder(0, 0, 0, 0, 0, spec.height, spec.radius);
+  });
+}
+
+TetMesh MakeBoxMesh(const BoxMeshSpec& spec, const core::SourceLocation& where) {
+  const Vec3 size = spec.max - spec.min;
+  PLIANT_CHECK_INPUT(size.allFinite() && (size.array() > 0).all(), where,
+                     "box: max must exceed min on every axis (size ", size.transpose(), " m)");
+  PLIANT_CHECK_INPUT(spec.element_size > 0.0 && std::isfinite(spec.element_size), where,
+                     "box element_size = ", spec.element_size, " m must be > 0");
+  const bool refine = spec.refine_size > 0;
+  PLIANT_CHECK_INPUT(!refine || (spec.refine_size <= spec.element_size && spec.refine_radius >= 0 &&
+                                 spec.growth > 0 && spec.refine_point.allFinite()),
+                     where, "box refinement: refine_size = ", spec.refine_size,
+                     " m must not exceed element_size, refine_radius = ", spec.refine_radius,
+                     " m must be >= 0 and growth = ", spec.growth, " > 0");
+  // Element count: the uniform part, plus the refined ball and its graded shell, integrated.
+  double estimate = 6.0 * size.prod() / std::pow(spec.element_size, 3);
+  if (refine) {
+    const int kSteps = 200;
+    const double r_end =
+        spec.refine_radius + (spec.element_size - spec.refine_size) / spec.growth;
+    for (int i = 0; i < kSteps; ++i) {
+      const double r = (i + 0.5) * r_end / kSteps;
+      const double h = std::min(spec.element_size,
+                                spec.refine_size + spec.growth * std::max(0.0, r - spec.refine_radius));
+      estimate += 6.0 * 4 * std::numbers::pi * r * r * (r_end / kSteps) / std::pow(h, 3);
+    }
+  }
+  PLIANT_CHECK_INPUT(estimate < 2e6, where, "box: the sizes would give about ",
+                     static_cast<long>(estimate), " tetrahedra (limit 2e6)");
+  const double size_min = refine ? spec.refine_size : spec.element_size;
+  return MeshSolid("pliant_box", size_min, spec.element_size, spec.optimize, [&] {
+    gmsh::model::occ::addBox(spec.min.x(), spec.min.y(), spec.min.z(), size.x(), size.y(),
+                             size.z());
+    if (refine) {
+      const BoxMeshSpec s = spec;
+      gmsh::model::mesh::setSizeCallback([s](int, int, double x, double y, double z) {
+        const double d = (Vec3(x, y, z) - s.refine_point).norm();
+        return std::min(s.element_size,
+                        s.refine_size + s.growth * std::max(0.0, d - s.refine_radius));
+      });
+    }
+  });
 }
 
 }  // namespace pliant::fem

@@ -1,4 +1,4 @@
-// A tetrahedral mesh of a solid circular cylinder, made by the Gmsh library (libgmsh, OpenCASCADE
+// Tetrahedral meshes of a solid circular cylinder and of a box (refined around a point), made by the Gmsh library (libgmsh, OpenCASCADE
 // kernel, Frontal-Delaunay surfaces and Delaunay volume, one thread so the result is the same on
 // every run), and the one guarded entry point to the Gmsh library in Pliant.
 #pragma once
@@ -25,6 +25,25 @@ struct CylinderMeshSpec {
 /// Bad values (non-positive sizes, or element_size so small that the mesh would exceed about
 /// 2 million tetrahedra) throw core::InputError at `where`.
 TetMesh MakeCylinderMesh(const CylinderMeshSpec& spec, const core::SourceLocation& where = {});
+
+struct BoxMeshSpec {
+  Vec3 min = Vec3::Zero();                 ///< (m)
+  Vec3 max = Vec3(0.1, 0.1, 0.1);          ///< (m), > min on every axis
+  double element_size = 0.01;              ///< target edge length away from refine_point (m)
+  bool optimize = true;                    ///< Gmsh's tetrahedron optimiser
+  /// Refinement around a point (a contact): edges of refine_size within refine_radius of
+  /// refine_point, growing by `growth` metres per metre beyond, up to element_size. Off when
+  /// refine_size is 0.
+  Vec3 refine_point = Vec3::Zero();
+  double refine_size = 0;                  ///< (m), <= element_size
+  double refine_radius = 0;                ///< (m)
+  double growth = 0.3;                     ///< size gradient (m/m), > 0
+};
+
+/// An axis-aligned box [min, max], by the same Gmsh path as the cylinder (deterministic,
+/// positive tetrahedra, boundary in `triangles`). Bad sizes, or sizes that would exceed about
+/// 2 million tetrahedra, throw core::InputError at `where`.
+TetMesh MakeBoxMesh(const BoxMeshSpec& spec, const core::SourceLocation& where = {});
 
 /// Runs `fn` with the Gmsh library initialised (once per process, configuration files not read,
 /// terminal output off; finalised at exit) and a process-wide lock held: the Gmsh API keeps global

@@ -97,6 +97,25 @@ class CylinderMesh final : public VolumeMeshComponent {
   void Init() override;
 };
 
+/// An axis-aligned box meshed by Gmsh, optionally refined around a point (where a tool presses).
+class BoxMesh final : public VolumeMeshComponent {
+ public:
+  PLIANT_FIELD(Vec3, min, Vec3::Zero(), "m", "Lower corner");
+  PLIANT_FIELD(Vec3, max, Vec3(0.1, 0.1, 0.1), "m", "Upper corner (above min on every axis)");
+  PLIANT_FIELD(double, elementSize, 0.01, "m", "Target edge length away from refinePoint",
+               .min = 0.0, .min_open = true);
+  PLIANT_FIELD(bool, optimize, true, "", "Run Gmsh's tetrahedron optimiser (removes slivers)");
+  PLIANT_FIELD(Vec3, refinePoint, Vec3::Zero(), "m", "Centre of the refined region");
+  PLIANT_FIELD(double, refineSize, 0.0, "m",
+               "Edge length near refinePoint (0: no refinement; at most elementSize)", .min = 0.0);
+  PLIANT_FIELD(double, refineRadius, 0.0, "m", "Radius of the region meshed at refineSize",
+               .min = 0.0);
+  PLIANT_FIELD(double, growth, 0.3, "", "Growth of the edge length beyond it (m per m)",
+               .min = 0.0, .min_open = true);
+
+  void Init() override;
+};
+
 /// A triangle surface (STL, OBJ, PLY, ...) through assimp, for display and collision.
 class MeshSurfaceLoader final : public core::Component {
  public:
