@@ -116,10 +116,16 @@ SurfaceMesh LoadSurfaceMesh(const std::filesystem::path& file, const SurfaceLoad
   const std::vector<int> remap = Weld(raw, options.weld_tolerance, &out.vertices);
   for (const Triangle& t : raw_triangles) {
     const Triangle w = {remap[t[0]], remap[t[1]], remap[t[2]]};
-    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) continue;
+    if (w[0] == w[1] || w[1] == w[2] || w[0] == w[2]) {
+      ++out.removed_triangles;
+      continue;
+    }
     const Vec3 n =
         (out.vertices[w[1]] - out.vertices[w[0]]).cross(out.vertices[w[2]] - out.vertices[w[0]]);
-    if (n.squaredNorm() == 0.0) continue;
+    if (n.squaredNorm() == 0.0) {
+      ++out.removed_triangles;
+      continue;
+    }
     out.triangles.push_back(w);
   }
   PLIANT_CHECK_INPUT(!out.triangles.empty(), where, "the surface mesh has no triangles");

@@ -113,6 +113,7 @@ struct SurfaceMesh {
   std::vector<Vec3> vertices;
   std::vector<Triangle> triangles;
   std::vector<Vec3> normals;
+  int removed_triangles = 0;  ///< collapsed (zero-area or repeated-vertex) triangles dropped
 };
 
 struct SurfaceLoadOptions {
