@@ -32,7 +32,7 @@ endif()
 
 add_subdirectory(core)
 # calibration draws through the render plugin (visibility, residual pictures): after it.
-foreach(module fem inverse hand plugins/render calibration)
+foreach(module fem inverse hand plugins/render calibration plugins/contact)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt")
     add_subdirectory(${module})
   endif()

@@ -1,0 +1,232 @@
+#include "pliant/contact/components.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include "pliant/core/error.h"
+#include "pliant/core/registry.h"
+#include "pliant/fem/mesh_io.h"
+#include "pliant/fem/mesh_topology.h"
+
+namespace pliant::contact {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------- rigid models
+
+void RigidCollisionModel::Init() {
+  origin.set({PoseAt(0.0).translation});  // checks the link now, not at the first step
+}
+
+Pose RigidCollisionModel::PoseAt(double time) const {
+  Pose X_KL;
+  const double angle = rotation().norm();
+  if (angle > 0) X_KL.rotation = Eigen::AngleAxisd(angle, rotation() / angle).toRotationMatrix();
+  X_KL.translation = translation();
+  Pose X_WL = X_KL;
+  if (!linkPositions().empty()) {
+    const std::size_t k = std::size_t(link());
+    PLIANT_CHECK_INPUT(
+        k < linkPositions().size() && linkRotations().size() == 9 * linkPositions().size(),
+        link.is_set() ? link.location() : location(), Describe(), ": link ", k,
+        " needs linkPositions with more than ", k, " points (got ", linkPositions().size(),
+        ") and 9 rotation numbers per link (got ", linkRotations().size(), ")");
+    Mat3 R_WK;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) R_WK(r, c) = linkRotations()[9 * k + 3 * r + c];
+    X_WL.rotation = R_WK * X_KL.rotation;
+    X_WL.translation = R_WK * X_KL.translation + linkPositions()[k];
+  }
+  X_WL.translation += time * velocity();
+  return X_WL;
+}
+
+void RigidMeshModel::Init() {
+  RigidCollisionModel::Init();
+  fs::path path(filename());
+  if (path.is_relative() && !filename.location().file.empty())
+    path = fs::path(filename.location().file).parent_path() / path;
+  fem::SurfaceMesh mesh;
+  try {
+    mesh = fem::LoadSurfaceMesh(path, {.weld_tolerance = weldTolerance() / scale()});
+  } catch (const core::InputError& e) {
+    throw core::InputError(filename.location(),
+                           core::StrCat(Describe(), ": ", path.string(), ": ", e.message()));
+  }
+  shape_ = RigidShape{};
+  shape_.kind = RigidShape::Kind::kMesh;
+  shape_.vertices.reserve(mesh.vertices.size());
+  for (const Vec3& v : mesh.vertices) shape_.vertices.push_back(scale() * v);
+  shape_.triangles = mesh.triangles;
+  std::map<std::pair<int, int>, int> uses;
+  for (const Triangle& t : mesh.triangles)
+    for (int e = 0; e < 3; ++e) ++uses[std::minmax(t[e], t[(e + 1) % 3])];
+  const int open = static_cast<int>(
+      std::count_if(uses.begin(), uses.end(), [](const auto& u) { return u.second != 2; }));
+  removedTriangles.set(mesh.removed_triangles);
+  openEdges.set(open);
+  if (mesh.removed_triangles > 0 || open > 0) {
+    std::cerr << core::FormatDiagnostic(
+                     filename.location(),
+                     core::StrCat(Describe(), ": ", path.string(), ": removed ", mesh.removed_triangles,
+                            " collapsed triangles; ", open,
+                            " edges not shared by exactly two triangles, tolerated (the side of "
+                            "a point near them is less certain)"),
+                     "warning")
+              << "\n";
+  }
+}
+
+void SphereModel::Init() {
+  RigidCollisionModel::Init();
+  shape_ = RigidShape{.kind = RigidShape::Kind::kSphere, .radius = radius()};
+}
+
+void CapsuleModel::Init() {
+  RigidCollisionModel::Init();
+  shape_ = RigidShape{.kind = RigidShape::Kind::kCapsule, .radius = radius(), .length = length()};
+}
+
+void BoxModel::Init() {
+  RigidCollisionModel::Init();
+  shape_ = RigidShape{.kind = RigidShape::Kind::kBox, .half_extents = halfExtents()};
+}
+
+// ---------------------------------------------------------------------------- penalty
+
+void PenaltyContactResponse::Init() {
+  world_ = std::make_unique<CollisionWorld>();
+  attached_ = false;
+  for (RigidCollisionModel* m : models)
+    world_->AddRigid(m->shape(), m->PoseAt(0.0), m->group());
+}
+
+void PenaltyContactResponse::Attach(const fem::SoftBody& body) {
+  const fem::TetMesh& mesh = topology->mesh();
+  PLIANT_CHECK_INPUT(static_cast<int>(mesh.points.size()) == body.num_nodes(),
+                     topology.location(), Describe(), ": topology has ", mesh.points.size(),
+                     " nodes, the solver's body ", body.num_nodes(),
+                     ": link the mesh the solver simulates");
+  PLIANT_CHECK_INPUT(!attached_, location(), Describe(),
+                     ": already linked by another solver; one response per body");
+  num_nodes_ = body.num_nodes();
+  surface_ = fem::SurfaceTriangles(mesh);
+  node_area_ = Eigen::VectorXd::Zero(num_nodes_);
+  for (const Triangle& t : surface_) {
+    const double area =
+        0.5 * (mesh.points[t[1]] - mesh.points[t[0]]).cross(mesh.points[t[2]] - mesh.points[t[0]]).norm();
+    for (int v : t) node_area_[v] += area / 3;
+  }
+  deformable_ = world_->AddDeformable(surface_, num_nodes_, body.RestState().x, group());
+  model_force_.assign(models.size(), Vec3::Zero());
+  model_contacts_.assign(models.size(), 0);
+  attached_ = true;
+}
+
+void PenaltyContactResponse::Reset() {
+  active_.clear();
+  lambda_.clear();
+  SetPoses(0.0);
+}
+
+void PenaltyContactResponse::SetPoses(double time) {
+  for (std::size_t i = 0; i < models.size(); ++i)
+    world_->SetPose(static_cast<int>(i), models[i]->PoseAt(time));
+}
+
+void PenaltyContactResponse::OnBeginStep(const core::StepContext& context) {
+  // The solvers find the state at the end of the step: the shapes where they will be then.
+  SetPoses(context.time + context.dt);
+}
+
+double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
+  PLIANT_ASSERT(attached_ && x.size() == 3 * num_nodes_);
+  world_->UpdateDeformable(deformable_, x);
+  const double skin = contactDistance();
+  const DetectionStats stats =
+      world_->Detect({.margin = skin, .max_penetration = maxPenetration() + skin}, found_);
+  dropped_ = stats.too_deep;
+  active_.clear();
+  lambda_.clear();
+  k_.clear();
+  std::fill(model_force_.begin(), model_force_.end(), Vec3::Zero());
+  std::fill(model_contacts_.begin(), model_contacts_.end(), 0);
+  double energy = 0;
+  deepest_ = 0;
+  for (const Contact& c : found_) {
+    const double depth = skin - c.distance;
+    if (depth <= 0) continue;
+    double k = stiffness();
+    if (areaStiffness() > 0) {
+      double area = 0;
+      for (int a = 0; a < 3; ++a) area += c.weights[a] * node_area_[c.nodes[a]];
+      k = areaStiffness() * area;
+    }
+    const double lambda = k * depth;
+    for (int a = 0; a < 3; ++a)
+      if (c.weights[a] != 0) f.segment<3>(3 * c.nodes[a]) += (c.weights[a] * lambda) * c.normal;
+    energy += 0.5 * k * depth * depth;
+    deepest_ = std::max(deepest_, depth);
+    model_force_[c.rigid] -= lambda * c.normal;
+    ++model_contacts_[c.rigid];
+    active_.push_back(c);
+    lambda_.push_back(lambda);
+    k_.push_back(k);
+  }
+  return energy;
+}
+
+void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatrix& a) const {
+  for (std::size_t i = 0; i < active_.size(); ++i) {
+    const Contact& c = active_[i];
+    const Mat3 nn = (k_factor * k_[i]) * c.normal * c.normal.transpose();
+    for (int p = 0; p < 3; ++p) {
+      if (c.weights[p] == 0) continue;
+      for (int q = 0; q < 3; ++q) {
+        if (c.weights[q] == 0) continue;
+        const int i_node = c.nodes[p], j_node = c.nodes[q];
+        if (i_node > j_node) continue;  // upper block triangle; (j, i) is the transpose
+        const int slot = a.BlockIndex(i_node, j_node);
+        PLIANT_ASSERT(slot >= 0, "contact nodes outside one element");
+        double* b = a.block(slot);
+        const double w = c.weights[p] * c.weights[q];
+        for (int r = 0; r < 3; ++r)
+          for (int s = 0; s < 3; ++s) b[3 * r + s] += w * nn(r, s);
+      }
+    }
+  }
+}
+
+void PenaltyContactResponse::OnEndStep(const core::StepContext& context) {
+  Vec3 total = Vec3::Zero();
+  for (std::size_t i = 0; i < models.size(); ++i) {
+    models[i]->force.set(model_force_[i]);
+    models[i]->contacts.set(model_contacts_[i]);
+    models[i]->origin.set({models[i]->PoseAt(context.time + context.dt).translation});
+    total -= model_force_[i];
+  }
+  std::vector<Vec3> points, forces;
+  for (std::size_t i = 0; i < active_.size(); ++i) {
+    points.push_back(active_[i].point_object);
+    forces.push_back(lambda_[i] * active_[i].normal);
+  }
+  contactPoints.set(std::move(points));
+  contactForces.set(std::move(forces));
+  contactForce.set(total);
+  contacts.set(static_cast<int>(active_.size()));
+  penetration.set(deepest_);
+  droppedContacts.set(dropped_);
+}
+
+PLIANT_REGISTER_COMPONENT(RigidMeshModel, "Contact",
+                          "Rigid triangle mesh (STL, OBJ, DAE, ... through assimp) for collision");
+PLIANT_REGISTER_COMPONENT(SphereModel, "Contact", "Rigid sphere for collision");
+PLIANT_REGISTER_COMPONENT(CapsuleModel, "Contact", "Rigid capsule (a fingertip pad) for collision");
+PLIANT_REGISTER_COMPONENT(BoxModel, "Contact", "Rigid box for collision");
+PLIANT_REGISTER_COMPONENT(PenaltyContactResponse, "Contact",
+                          "Penalty contact between rigid models and a FEM body, in its solver's "
+                          "tangent");
+
+}  // namespace pliant::contact

@@ -1,0 +1,132 @@
+// The penalty response inside the quasi-static Newton solver: a rigid sphere indenting an
+// elastic block against Hertz's solution, the contact force balanced by the support.
+#include "pliant/contact/components.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+
+#include "pliant/core/error.h"
+#include "pliant/core/scene.h"
+
+namespace pliant::contact {
+namespace {
+
+const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
+
+std::string Replace(std::string s, const std::string& key, const std::string& value) {
+  for (std::size_t at = s.find(key); at != std::string::npos; at = s.find(key))
+    s.replace(at, key.size(), value);
+  return s;
+}
+
+// A quarter of a 60 x 60 x 30 mm block (symmetry planes x = 0 and y = 0, the base fixed), its
+// top at z = 0, refined under the sphere; the sphere (R = 10 mm) starts touching the top at the
+// origin and moves down `step` per quasi-static step.
+const char* kIndentation = R"(<?xml version="1.0"?>
+<Node name="root" dt="1" gravity="0 0 0">
+  <RequiredPlugin name="fem"/>
+  <RequiredPlugin name="contact"/>
+  <BoxMesh name="mesh" min="0 0 -0.03" max="0.03 0.03 0" elementSize="0.004"
+           refinePoint="0 0 0" refineSize="SIZE" refineRadius="0.0025" growth="0.25"/>
+  <Node name="block">
+    <MechanicalObject name="dof"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="10000" poissonRatio="0.3" method="polar"/>
+    <UniformMass name="mass" totalMass="0.1"/>
+    <BoxROI name="xsym" position="@../mesh.position" box="-1e-6 -1 -1 1e-6 1 1"/>
+    <BoxROI name="ysym" position="@../mesh.position" box="-1 -1e-6 -1 1 1e-6 1"/>
+    <BoxROI name="base" position="@../mesh.position" box="-1 -1 -0.030001 1 1 -0.029999"/>
+    <PartialFixedConstraint name="x0" indices="@xsym.indices" fixedDirections="1 0 0"/>
+    <PartialFixedConstraint name="y0" indices="@ysym.indices" fixedDirections="0 1 0"/>
+    <FixedConstraint name="fixed" indices="@base.indices"/>
+    <SphereModel name="ball" radius="0.01" translation="0 0 0.01" velocity="0 0 -STEP"/>
+    <PenaltyContactResponse name="contact" topology="@../mesh" models="@ball"
+                            areaStiffness="1e9"/>
+    <StaticSolver name="newton" topology="@../mesh" state="@dof" forceField="@fem" mass="@mass"
+                  constraints="@fixed" partialConstraints="@x0 @y0" interactions="@contact"
+                  maxIterations="60"/>
+  </Node>
+</Node>
+)";
+
+struct Indentation {
+  std::vector<double> depth, force, hertz;
+};
+
+// Runs the indentation on a mesh refined to `size` (m) under the sphere.
+Indentation Indent(const std::string& size) {
+  const double step = 1e-4;
+  const std::string xml = Replace(Replace(kIndentation, "SIZE", size), "STEP", "0.0001");
+  auto scene = core::Scene::LoadString(xml, "indentation.xml");
+  scene->Init();
+  auto* contact = scene->Find<PenaltyContactResponse>("block/contact");
+  auto* ball = scene->Find<SphereModel>("block/ball");
+  auto* newton = scene->Find<fem::StaticSolver>("block/newton");
+  EXPECT_NE(contact, nullptr);
+  if (contact == nullptr) return {};
+  const double E = 1e4, nu = 0.3, R = 0.01;
+  const double e_star = E / (1 - nu * nu);  // a rigid sphere on an elastic half-space
+  Indentation out;
+  for (int k = 1; k <= 3; ++k) {
+    scene->Step();
+    EXPECT_EQ(newton->status.value(), "converged") << "step " << k;
+    const double delta = k * step;
+    const double hertz = 4.0 / 3.0 * e_star * std::sqrt(R) * std::pow(delta, 1.5);
+    // The block is pushed down; four quarters.
+    const double simulated = -4 * contact->contactForce.value().z();
+    out.depth.push_back(delta);
+    out.force.push_back(simulated);
+    out.hertz.push_back(hertz);
+    // The reaction on the sphere is the opposite of the force on the block.
+    EXPECT_LT((ball->force.value() + contact->contactForce.value()).norm(),
+              1e-12 * contact->contactForce.value().norm());
+    // Penalty: the surface is left a small fraction of the indentation inside the sphere.
+    EXPECT_LT(contact->penetration.value(), 0.02 * delta);
+    EXPECT_EQ(contact->droppedContacts.value(), 0);
+    std::printf("edge %s m, indentation %.1f mm: force %.5f N, Hertz %.5f N (ratio %.3f), "
+                "%d contacts\n", size.c_str(), 1e3 * delta, simulated, hertz, simulated / hertz,
+                contact->contacts.value());
+  }
+  return out;
+}
+
+TEST(PenaltyContact, SphereIndentingABlockFollowsHertz) {
+  const Indentation fine = Indent("0.00018");
+  for (std::size_t k = 0; k < fine.depth.size(); ++k)
+    EXPECT_NEAR(fine.force[k] / fine.hertz[k], 1.0, 0.10) << "indentation " << fine.depth[k];
+  // The load grows as the 3/2 power of the indentation.
+  const double exponent =
+      std::log(fine.force[2] / fine.force[0]) / std::log(fine.depth[2] / fine.depth[0]);
+  EXPECT_NEAR(exponent, 1.5, 0.1);
+  // And the discretisation error shrinks with the mesh: a coarser mesh is further from Hertz.
+  const Indentation coarse = Indent("0.0005");
+  for (std::size_t k = 0; k < fine.depth.size(); ++k)
+    EXPECT_GT(std::abs(coarse.force[k] / coarse.hertz[k] - 1),
+              std::abs(fine.force[k] / fine.hertz[k] - 1)) << "indentation " << fine.depth[k];
+}
+
+// The block hangs from the sphere: its base pushed up by a dead load and nothing else holding
+// it in z, so the contact must carry the load exactly (laterally, the symmetry planes hold the
+// quarter's share of the sphere's outward push).
+TEST(PenaltyContact, ContactForceBalancesTheLoad) {
+  std::string xml = Replace(Replace(kIndentation, "SIZE", "0.0005"), "STEP", "0");
+  xml = Replace(xml, R"(translation="0 0 0.01")", R"(translation="0 0 0.00995")");
+  xml = Replace(xml, R"(<FixedConstraint name="fixed" indices="@base.indices"/>)",
+                R"(<ConstantForceField name="lift" indices="@base.indices" forces="0 0 1e-5"/>)");
+  xml = Replace(xml, R"(constraints="@fixed")", R"(forces="@lift")");
+  auto scene = core::Scene::LoadString(xml, "hanging.xml");
+  scene->Init();
+  scene->Step();
+  auto* newton = scene->Find<fem::StaticSolver>("block/newton");
+  auto* contact = scene->Find<PenaltyContactResponse>("block/contact");
+  const auto& base = scene->Find<fem::BoxROI>("block/base")->indices.value();
+  ASSERT_EQ(newton->status.value(), "converged");
+  const double load = 1e-5 * static_cast<double>(base.size());
+  EXPECT_GT(contact->contacts.value(), 3);
+  EXPECT_NEAR(contact->contactForce.value().z(), -load, 1e-6 * load);
+}
+
+}  // namespace
+}  // namespace pliant::contact
