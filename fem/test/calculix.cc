@@ -95,6 +95,43 @@ std::string WriteDeck(const Problem& p) {
   out << "*MATERIAL, NAME=MAT\n*ELASTIC\n"
       << Num(p.young_modulus) << ", " << Num(p.poisson_ratio) << "\n"
       << "*SOLID SECTION, ELSET=EALL, MATERIAL=MAT\n";
+  // The table: per node, a ground node on the plane (fixed) and a GAPUNI element (ground, node)
+  // whose clearance is the node's rest distance; one *GAP card per distinct clearance.
+  std::vector<int> ground_nodes;
+  if (!p.table.points.empty()) {
+    if (!p.nlgeom) throw std::invalid_argument("calculix: a table needs nlgeom");
+    if (!(p.table.stiffness > 0.0)) throw std::invalid_argument("calculix: table stiffness <= 0");
+    const Vec3 n = p.table.normal.normalized();
+    std::vector<char> on(nv, 0);
+    for (int v : p.table.points) on.at(v) = 1;
+    std::vector<std::pair<int, Vec3>> touching;  // node number, rest position
+    for (int v = 0; v < nv; ++v)
+      if (on[v]) touching.push_back({v + 1, m.points[v]});
+    for (size_t e = 0; e < edges.size(); ++e)
+      if (on[edges[e][0]] && on[edges[e][1]])
+        touching.push_back({nv + static_cast<int>(e) + 1,
+                            0.5 * (m.points[edges[e][0]] + m.points[edges[e][1]])});
+    const int first_ground = nv + static_cast<int>(edges.size()) + 1;
+    out << "*NODE, NSET=NGROUND\n";
+    std::map<std::string, std::vector<std::pair<int, int>>> by_clearance;  // -> (ground, node)
+    for (size_t i = 0; i < touching.size(); ++i) {
+      const auto& [node, x] = touching[i];
+      const double clearance = n.dot(x) - p.table.offset;
+      const Vec3 g = x - clearance * n;
+      const int ground = first_ground + static_cast<int>(i);
+      out << ground << ", " << Num(g.x()) << ", " << Num(g.y()) << ", " << Num(g.z()) << "\n";
+      by_clearance[Num(clearance)].push_back({ground, node});
+      ground_nodes.push_back(ground);
+    }
+    int element = static_cast<int>(m.tetrahedra.size()) + 1, set = 0;
+    for (const auto& [clearance, pairs] : by_clearance) {
+      out << "*ELEMENT, TYPE=GAPUNI, ELSET=EGAP" << ++set << "\n";
+      for (const auto& [ground, node] : pairs) out << element++ << ", " << ground << ", " << node << "\n";
+      out << "*GAP, ELSET=EGAP" << set << "\n"
+          << clearance << ", " << Num(n.x()) << ", " << Num(n.y()) << ", " << Num(n.z()) << ", , "
+          << Num(p.table.stiffness) << ", " << Num(p.table.open_force) << "\n";
+    }
+  }
   // Fixed dofs as bit masks per point; a C3D10 mid-edge node inherits the dofs fixed at both
   // ends of its edge, so that a constrained face of the linear mesh is the whole quadratic face.
   std::vector<int> fixed(nv, 0);
@@ -114,6 +151,7 @@ std::string WriteDeck(const Problem& p) {
   for (size_t e = 0; e < edges.size(); ++e) {
     write_fixed(nv + static_cast<int>(e) + 1, fixed[edges[e][0]] & fixed[edges[e][1]]);
   }
+  for (int g : ground_nodes) write_fixed(g, 7);
   if (!boundary.str().empty()) out << "*BOUNDARY\n" << boundary.str();
   const bool multi = !p.steps.empty();
   if (multi && (!p.point_forces.empty() || !p.tractions.empty())) {
@@ -125,6 +163,7 @@ std::string WriteDeck(const Problem& p) {
       if (fixed[v] != 0) nodes.push_back(v + 1);
     for (size_t e = 0; e < edges.size(); ++e)
       if ((fixed[edges[e][0]] & fixed[edges[e][1]]) != 0) nodes.push_back(nv + e + 1);
+    nodes.insert(nodes.end(), ground_nodes.begin(), ground_nodes.end());
     if (nodes.empty()) throw std::invalid_argument("calculix: print_reactions without fixed dofs");
     out << "*NSET, NSET=NREACT\n";
     for (size_t i = 0; i < nodes.size(); ++i)

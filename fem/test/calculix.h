@@ -39,6 +39,26 @@ struct LoadStep {
   std::vector<Traction> tractions;
 };
 
+/// A rigid frictionless table: the half-space normal . x >= offset, which pushes on the listed
+/// nodes and never pulls (unilateral contact). Each node gets a CalculiX GAPUNI element to a
+/// fixed ground node with the node's rest distance to the plane as clearance: the gap closes
+/// when the node's displacement along -normal reaches it. A gap is a plane, so in-plane sliding
+/// leaves it exact (no friction, no small-sliding error). Closed, it is a spring of `stiffness`
+/// (N/m per node), so that a node pressed by f sinks f / stiffness into the table; open, it
+/// carries nothing. Needs `nlgeom` (the contact state is found by the nonlinear iterations).
+struct Table {
+  Vec3 normal = Vec3::UnitZ();  ///< unit, into the half-space of the object
+  double offset = 0.0;          ///< m
+  double stiffness = 0.0;       ///< N/m per node, > 0
+  /// CalculiX's f_inf: what an open gap still carries (N) far from closing. Its default, 1e-3 N,
+  /// is the order of this project's loads; much less (1e-12 N) stalls CalculiX's convergence
+  /// test once part of a base lifts off (a 10,000-node box on its table).
+  double open_force = 1e-7;
+  /// Corner points that may touch the table (with C3D10 also the mid-edge node of every edge
+  /// between two of them).
+  std::vector<int> points;
+};
+
 struct Problem {
   TetMesh mesh;  ///< positive linear tetrahedra
   Element element = Element::kC3D4;
@@ -50,6 +70,9 @@ struct Problem {
   std::vector<std::pair<int, int>> fixed_dofs;
   std::vector<std::pair<int, Vec3>> point_forces;  ///< nodal forces (N) on corner points
   std::vector<Traction> tractions;
+  /// Optional unilateral support (Table::points non-empty); its reaction is part of the printed
+  /// reactions.
+  Table table;
   /// Geometric nonlinearity (total Lagrangian, *STEP, NLGEOM). CalculiX's CLOAD keeps its
   /// direction (not a follower load), like Pliant's constant point forces.
   bool nlgeom = false;
@@ -63,8 +86,8 @@ struct Problem {
   /// Non-empty: one *STEP per entry (step time 1 each, so step k ends at total time k), each
   /// printed once, at its end; `point_forces` and `tractions` above must then be empty.
   std::vector<LoadStep> steps;
-  /// Print the total reaction force of the nodes with a fixed dof (corner and mid-edge) at the
-  /// end of each step (Result::steps[k].reaction).
+  /// Print the total reaction force of the nodes with a fixed dof (corner and mid-edge) and of
+  /// the table at the end of each step (Result::steps[k].reaction).
   bool print_reactions = false;
 };
 

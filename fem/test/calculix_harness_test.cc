@@ -278,5 +278,86 @@ TEST(CalculixHarness, NlgeomCantileverMatchesTheElastica) {
   EXPECT_LT(dz, 0.85 * c.EulerBernoulli());
 }
 
+// A block b x b x h standing on a Table z = 0 (C3D10, NLGEOM), held in plane by a 3-2-1 set at
+// base corners, with a vertical top traction `top` (N/m^2, positive down) and a horizontal
+// force `push` (N along +x) spread over the top face.
+struct TableBlock {
+  double b = 0.05, h = 0.1, E = 1e4, nu = 0.3, stiffness = 1e5;
+  Problem Make(double top, double push, double table_offset = 0.0) const {
+    Problem p;
+    p.mesh = MakeBoxTetMesh(3, 3, 4, Vec3(b, b, h));
+    p.element = Element::kC3D10;
+    p.young_modulus = E;
+    p.poisson_ratio = nu;
+    p.nlgeom = true;
+    p.table.offset = table_offset;
+    p.table.stiffness = stiffness;
+    p.table.points = PointsOnPlane(p.mesh, 2, 0.0);
+    p.fixed_dofs = {{3, 0}, {3, 1}, {0, 1}};  // (b, 0, 0): x, y; (0, 0, 0): y
+    EXPECT_LT((p.mesh.points[3] - Vec3(b, 0, 0)).norm(), 1e-12);
+    for (const Triangle& t : BoundaryTrianglesOnPlane(p.mesh, 2, h))
+      p.tractions.push_back({t, Vec3(push / (b * b), 0, -top)});
+    p.print_reactions = true;
+    return p;
+  }
+};
+
+TEST(CalculixDeck, TableGaps) {
+  TableBlock block;
+  Problem p = block.Make(1.0, 0.0, 0.001);
+  const std::string deck = WriteDeck(p);
+  // 16 base corners and 33 base mid-edge nodes, each with a ground node and a gap whose
+  // clearance is its rest height above the table (here 1 mm below it: -0.001).
+  EXPECT_NE(deck.find("*NODE, NSET=NGROUND\n"), std::string::npos);
+  EXPECT_NE(deck.find("*ELEMENT, TYPE=GAPUNI, ELSET=EGAP1\n"), std::string::npos);
+  EXPECT_NE(deck.find("*GAP, ELSET=EGAP1\n-0.001, 0, 0, 1, , 100000, 1e-07\n"),
+            std::string::npos)
+      << deck;
+  EXPECT_EQ(deck.find("EGAP2"), std::string::npos);
+  size_t gaps = 0;
+  const size_t from = deck.find("TYPE=GAPUNI"), to = deck.find("*GAP,");
+  for (size_t at = deck.find('\n', from); at < to; at = deck.find('\n', at + 1)) ++gaps;
+  EXPECT_EQ(gaps - 1, 16u + 33u);
+  p.nlgeom = false;
+  EXPECT_THROW(WriteDeck(p), std::invalid_argument);
+}
+
+// Under a uniform top pressure the whole base stays on the table: the block is the frictionless
+// uniaxial column (u_z = -s z / E, u_x = nu s (x - b) / E about the held corner), sunk by
+// the gaps' spring as a whole.
+TEST(CalculixHarness, TableCarriesAUniformPressureLikeAFrictionlessBase) {
+  REQUIRE_CCX();
+  TableBlock block;
+  const double s = 10;  // Pa: strain 1e-3, NLGEOM effects ~1e-6
+  const Problem p = block.Make(s, 0.0);
+  const Result r = RunCalculix(p, WorkDir("table_column"));
+  ASSERT_EQ(r.steps.size(), 1u);
+  EXPECT_NEAR((r.steps[0].reaction - Vec3(0, 0, s * block.b * block.b)).norm(), 0.0,
+              1e-6 * s * block.b * block.b);
+  const double sink = -r.displacements[0].z();
+  EXPECT_GT(sink, 0.0);
+  EXPECT_LT(sink, 1e-3 * s * block.h / block.E);
+  for (size_t v = 0; v < p.mesh.points.size(); ++v) {
+    const Vec3& x = p.mesh.points[v];
+    const Vec3 exact = s / block.E * Vec3(block.nu * (x.x() - block.b), block.nu * x.y(), -x.z()) -
+                       Vec3(0, 0, sink);
+    EXPECT_NEAR((r.displacements[v] - exact).norm(), 0.0, 3e-3 * s * block.h / block.E)
+        << "point " << v;
+  }
+}
+
+// The clearance is the rest distance to the plane: a table 1 mm above the base (overlap)
+// lifts the unloaded-from-below block by 1 mm.
+TEST(CalculixHarness, TableClearanceIsTheRestDistance) {
+  REQUIRE_CCX();
+  TableBlock block;
+  const double s = 10, d = 0.001;
+  const Problem p = block.Make(s, 0.0, d);
+  const Result r = RunCalculix(p, WorkDir("table_overlap"));
+  for (int v : PointsOnPlane(p.mesh, 2, block.h))
+    EXPECT_NEAR(r.displacements[v].z(), d - s * block.h / block.E, 1e-2 * s * block.h / block.E)
+        << "point " << v;
+}
+
 }  // namespace
 }  // namespace pliant::fem::calculix
