@@ -8,6 +8,8 @@
 #include <regex>
 #include <unistd.h>
 
+#include <Eigen/Geometry>
+
 #include "pliant/fem/mesh_io.h"
 #include "pliant/fem/thread_pool.h"
 
@@ -125,6 +127,40 @@ std::vector<FitParameter> DefaultFitParameters() {
           ParseFitParameter("object/fem.poissonRatio", {})};
 }
 
+std::vector<int> NodesOnSupport(const fem::TetMesh& mesh, const Support& support,
+                                double tolerance) {
+  const Eigen::Vector3d n = support.normal.normalized();
+  std::vector<int> on;
+  for (int i = 0; i < static_cast<int>(mesh.points.size()); ++i)
+    if (std::abs(n.dot(mesh.points[i] - support.point)) <= tolerance) on.push_back(i);
+  return on;
+}
+
+void RemoveInPlaneRigidMotion(const std::vector<Eigen::Vector3d>& rest,
+                              const std::vector<int>& base, const Eigen::Vector3d& normal,
+                              std::vector<Eigen::Vector3d>* positions) {
+  PLIANT_ASSERT(positions->size() == rest.size() && normal.norm() > 0);
+  if (base.empty()) return;
+  const Eigen::Vector3d n = normal.normalized();
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), mean_u = Eigen::Vector3d::Zero();
+  for (int i : base) {
+    c += rest[i];
+    mean_u += (*positions)[i] - rest[i];
+  }
+  c /= static_cast<double>(base.size());
+  mean_u /= static_cast<double>(base.size());
+  double num = 0, den = 0;
+  for (int i : base) {
+    const Eigen::Vector3d r = n.cross(rest[i] - c);
+    num += r.dot((*positions)[i] - rest[i]);
+    den += r.squaredNorm();
+  }
+  const Eigen::Vector3d t = mean_u - n * n.dot(mean_u);
+  const double theta = den > 0 ? num / den : 0.0;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-theta, n).toRotationMatrix();
+  for (Eigen::Vector3d& x : *positions) x = c + R * (x - t - c);
+}
+
 SupportAnchors ChooseSupportAnchors(const fem::TetMesh& mesh, const Support& support,
                                     double tolerance, const SourceLocation& where) {
   const Eigen::Vector3d n = support.normal.normalized();
@@ -174,8 +210,10 @@ PressSimulation::PressSimulation(const Recording& recording, std::vector<int> fr
                      "on (none given)");
   Eigen::AlignedBox3d box;
   for (const auto& p : recording.mesh.points) box.extend(p);
-  anchors_ = ChooseSupportAnchors(recording.mesh, *recording.support,
-                                  std::max(1e-6, 1e-4 * box.diagonal().norm()), manifest);
+  const double on_plane = std::max(1e-6, 1e-4 * box.diagonal().norm());
+  anchors_ = ChooseSupportAnchors(recording.mesh, *recording.support, on_plane, manifest);
+  base_nodes_ = NodesOnSupport(recording.mesh, *recording.support, on_plane);
+  support_normal_ = recording.support->normal;
   // A recording built in memory (no mesh file yet): hand the loader a copy of its mesh.
   std::string mesh_file = recording.mesh_file.string();
   if (mesh_file.empty() || !std::filesystem::is_regular_file(recording.mesh_file)) {
@@ -321,6 +359,9 @@ FrameSimulation PressSimulation::SimulateFrame(int k) {
   const int after = solver->factorizations.value();  // restarts when the solver is rebuilt
   s.factorizations = after >= factorizations ? after - factorizations : after;
   s.positions = dof->position.value();
+  // The anchors fix the in-plane rigid motion arbitrarily: report the shape in the base's gauge.
+  RemoveInPlaneRigidMotion(scene.Find<fem::VolumeMeshComponent>("object/loader")->mesh().points,
+                           base_nodes_, support_normal_, &s.positions);
   s.status = solver->status.value();
   s.ok = solver->valid() && s.status == "converged";
   s.newton_iterations = solver->newtonIterations.value();

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -53,7 +55,7 @@ Recording MakeBoxRecording(const std::filesystem::path& dir, double force) {
 
 std::vector<Eigen::Vector3d> DirectSolve(const Recording& r, const SupportAnchors& a, double e,
                                          double nu, const std::vector<fem::PointForce>& loads,
-                                         double stiffness) {
+                                         double stiffness, bool gauge = true) {
   fem::TetFemParameters p;
   p.young_modulus = e;
   p.poisson_ratio = nu;
@@ -76,6 +78,10 @@ std::vector<Eigen::Vector3d> DirectSolve(const Recording& r, const SupportAnchor
   EXPECT_EQ(rep.status, fem::NewtonStatus::kConverged);
   std::vector<Eigen::Vector3d> x(r.mesh.points.size());
   for (std::size_t i = 0; i < x.size(); ++i) x[i] = s.x.segment<3>(3 * i);
+  // In the gauge PressSimulation reports.
+  if (gauge)
+    RemoveInPlaneRigidMotion(r.mesh.points, NodesOnSupport(r.mesh, *r.support, 1e-9),
+                           Eigen::Vector3d::UnitZ(), &x);
   return x;
 }
 
@@ -133,6 +139,63 @@ TEST_F(PressSimulationTest, EqualsADirectNewtonSolveAndFollowsSetField) {
   // Warm start: solving again without a change needs (almost) no Newton iteration.
   out = sim.Simulate();
   EXPECT_LE(out[0].newton_iterations, 1);
+}
+
+// On a frictionless table the equilibrium is unique up to an in-plane rigid motion, which the
+// anchors fix where they are; in the base's gauge the shape does not depend on them.
+TEST_F(PressSimulationTest, ReportedShapeDoesNotDependOnTheAnchors) {
+  const Recording r = MakeBoxRecording(dir_, 0.2);
+  PressSimulation sim(r, {1}, DefaultPressTemplate(), "press.xml", dir_.string(),
+                      DefaultFitParameters());
+  sim.scene(0).SetField("object/solver.forceTolerance", "1e-11");
+  sim.scene(0).SetField("object/solver.displacementTolerance", "1e-11");
+  Eigen::VectorXd v(2);
+  v << 5000, 0.3;
+  sim.SetParameters(v);
+  const auto out = sim.Simulate();
+  ASSERT_TRUE(out[0].ok) << out[0].status;
+  auto* spread = sim.scene(0).Find<DiscLoad>("object/spread");
+  std::vector<fem::PointForce> loads;
+  for (std::size_t k = 0; k < spread->indices.value().size(); ++k)
+    loads.push_back({spread->indices.value()[k], spread->forces.value()[k]});
+  // Other anchors: a base corner holds x and y, the opposite corner along y holds x.
+  SupportAnchors corner;
+  const std::vector<int> base = NodesOnSupport(r.mesh, *r.support, 1e-9);
+  corner.anchor = base.front();
+  corner.spin = base.back();
+  corner.anchor_axes = {1, 1, 0};
+  corner.spin_axes = {1, 0, 0};
+  ASSERT_GT(std::abs(r.mesh.points[corner.spin].y() - r.mesh.points[corner.anchor].y()), 0.03);
+  const int node = r.frames[1].loads[0].node;
+  const double sag = (out[0].positions[node] - r.mesh.points[node]).norm();
+  const auto direct = DirectSolve(r, corner, 5000, 0.3, loads, 1e5);
+  const auto raw_corner = DirectSolve(r, corner, 5000, 0.3, loads, 1e5, false);
+  const auto raw_centre = DirectSolve(r, sim.anchors(), 5000, 0.3, loads, 1e5, false);
+  // The gauge is defined on displacements (a small-rotation one): what is left is of second
+  // order, the anchorings' relative rotation times the displacement.
+  const double ungauged = MaxDifference(raw_corner, raw_centre);
+  EXPECT_GT(ungauged, 1e-5);
+  EXPECT_LT(MaxDifference(out[0].positions, direct), 0.05 * ungauged);
+  // The base of the reported shape has no mean in-plane displacement nor mean rotation.
+  Eigen::Vector3d c = Eigen::Vector3d::Zero(), mean = Eigen::Vector3d::Zero();
+  for (int i : base) c += r.mesh.points[i] / base.size();
+  double spin = 0, inertia = 0;
+  for (int i : base) {
+    const Eigen::Vector3d u = out[0].positions[i] - r.mesh.points[i];
+    const Eigen::Vector3d arm = Eigen::Vector3d::UnitZ().cross(r.mesh.points[i] - c);
+    mean += u / base.size();
+    spin += arm.dot(u);
+    inertia += arm.squaredNorm();
+  }
+  EXPECT_LT(mean.head<2>().norm(), 1e-12);
+  EXPECT_LT(std::abs(spin / inertia), 1e-5);  // rad: second order (1e-3 of the anchorings' 3e-3)
+  // Any in-plane rigid motion of a shape is removed exactly (the exact rotation, not its
+  // linearisation).
+  std::vector<Eigen::Vector3d> raw = direct;
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1e-3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (auto& x : raw) x = R * x + Eigen::Vector3d(2e-4, -1e-4, 0);
+  RemoveInPlaneRigidMotion(r.mesh.points, base, Eigen::Vector3d::UnitZ(), &raw);
+  EXPECT_LT(MaxDifference(raw, direct), 2e-3 * sag);  // second order: 1e-3 rad x sag
 }
 
 TEST_F(PressSimulationTest, AnyNumericFieldCanBeFitted) {

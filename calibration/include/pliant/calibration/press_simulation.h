@@ -71,8 +71,28 @@ struct SupportAnchors {
 SupportAnchors ChooseSupportAnchors(const fem::TetMesh& mesh, const Support& support,
                                     double tolerance, const core::SourceLocation& where);
 
+/// The in-plane gauge of a frictionless support. A frictionless table leaves the object's
+/// rigid motion along the plane (two translations, the rotation about the normal) undetermined;
+/// the supports that remove it from the equations (SupportAnchors) pick one, another model (or
+/// a real table, whose friction keeps the base from slipping as a whole) another, and the two
+/// shapes then differ by a rigid motion that is no physics. A loaded shape is therefore
+/// reported in one gauge: the least-squares in-plane rigid motion of the `base` nodes (those on
+/// the support plane at rest) is zero. With c the centroid of the base's rest positions X_i,
+/// u_i = x_i - X_i and r_i = n x (X_i - c):
+///   t = P mean(u_i), P = I - n n^T,  theta = sum r_i . u_i / sum |r_i|^2,
+/// and every position becomes x <- c + R_n(-theta) (x - t - c) (R_n: the rotation about n).
+/// `rest` and `positions` are #V (m); `normal` is the support's (any length > 0).
+void RemoveInPlaneRigidMotion(const std::vector<Eigen::Vector3d>& rest,
+                              const std::vector<int>& base, const Eigen::Vector3d& normal,
+                              std::vector<Eigen::Vector3d>* positions);
+
+/// The mesh nodes within `tolerance` (m) of the support plane.
+std::vector<int> NodesOnSupport(const fem::TetMesh& mesh, const Support& support,
+                                double tolerance);
+
 struct FrameSimulation {
-  std::vector<Eigen::Vector3d> positions;  ///< #V equilibrium positions (m)
+  /// #V equilibrium positions (m), in the in-plane gauge of RemoveInPlaneRigidMotion.
+  std::vector<Eigen::Vector3d> positions;
   std::string status;                      ///< CalibrationSolver status
   bool ok = false;
   int newton_iterations = 0;
@@ -132,6 +152,8 @@ class PressSimulation {
 
   std::vector<std::unique_ptr<core::Scene>> scenes_;
   SupportAnchors anchors_;
+  std::vector<int> base_nodes_;  ///< on the support plane at rest: the in-plane gauge
+  Eigen::Vector3d support_normal_ = Eigen::Vector3d::UnitZ();
   Eigen::VectorXd template_values_;
   Eigen::VectorXd last_unit_;
   double warm_start_radius_ = 0.02;
