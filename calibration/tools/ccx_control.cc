@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calculix.h"
+#include "pliant/calibration/press_simulation.h"
 #include "pliant/core/atomic_file.h"
 #include "pliant/fem/mesh_io.h"
 #include "pliant/fem/mesh_topology.h"
@@ -32,6 +33,15 @@ using nlohmann::json;
 namespace {
 
 constexpr double kStripAngle = 20 * M_PI / 180;  // lying cylinder: half-angle of the flat base
+// Lying cylinder: the largest angle of the load point from the highest line. Its lever arm
+// r sin(psi) stays within a third of the base strip's half-width r sin(kStripAngle) (the
+// middle third: a rigid strip pressed there stays in contact over its whole width), so that
+// the object stands on the table without tipping onto its curved side.
+constexpr double kMaxLoadAngle = 6 * M_PI / 180;
+// Table contact: the downward-facing boundary nodes up to this fraction of the object's height
+// above the table get a gap (a lying cylinder's curved side next to its base strip can come
+// down onto the table).
+constexpr double kContactBand = 0.2;
 constexpr double kDeg = M_PI / 180;
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
@@ -283,7 +293,7 @@ ControlSpec DrawControlSpec(unsigned seed) {
                            reach * std::sin(phi) * std::max(0.0, s.box.y() / 2 - margin), s.box.z());
       break;
     case Shape::kLyingCylinder: {
-      const double psi = uniform(-35, 35) * kDeg;
+      const double psi = uniform(-1, 1) * kMaxLoadAngle;
       const double x = uniform(-1, 1) * std::max(0.0, s.height / 2 - margin);
       const double zc = s.radius * std::cos(kStripAngle);
       s.load_target = Vec3(x, s.radius * std::sin(psi), zc + s.radius * std::cos(psi));
@@ -338,9 +348,20 @@ Control MakeControl(const ControlSpec& s, const fs::path& work_dir) {
   if (!std::isfinite(best)) throw std::runtime_error("ccx control: no coarse vertex to load");
   const Vec3 load_point = coarse.points[c.load_node];
 
-  // Support: base z fixed, 3-2-1 in plane.
+  // Support: the table z = 0 under the downward-facing boundary nodes near it (unilateral),
+  // 3-2-1 in plane on base nodes.
   for (int v = 0; v < nv; ++v)
     if (std::abs(fine.points[v].z()) < 1e-7) c.support_nodes.push_back(v);
+  {
+    std::vector<char> down(nv, 0);
+    for (const fem::Triangle& t : fem::ExtractBoundary(fine).triangles) {
+      const Vec3 n = (fine.points[t[1]] - fine.points[t[0]]).cross(fine.points[t[2]] - fine.points[t[0]]);
+      if (n.normalized().z() < -0.05)
+        for (int v : t) down[v] = 1;
+    }
+    for (int v = 0; v < nv; ++v)
+      if (down[v] && fine.points[v].z() <= kContactBand * box.max().z()) c.table_nodes.push_back(v);
+  }
   if (c.support_nodes.size() < 3) throw std::runtime_error("ccx control: no base on z = 0");
   auto nearest_base = [&](const Eigen::Vector2d& q, int exclude) {
     int n = -1;
@@ -362,8 +383,11 @@ Control MakeControl(const ControlSpec& s, const fs::path& work_dir) {
   problem.element = calculix::Element::kC3D10;
   problem.young_modulus = s.young_modulus;
   problem.poisson_ratio = s.poisson_ratio;
-  for (int v : c.support_nodes) problem.fixed_dofs.push_back({v, 2});
   for (const auto& d : c.in_plane_dofs) problem.fixed_dofs.push_back(d);
+  // Per node, a table stiffness of 1e4 E h: the nodes sink into it by 1e-4 of the elastic
+  // displacement scale of their neighbourhood.
+  problem.table.points = c.table_nodes;
+  problem.table.stiffness = 1e4 * s.young_modulus * c.fine_median_edge;
   problem.print_reactions = true;
 
   const fem::BoundarySurface boundary = fem::ExtractBoundary(fine);
@@ -384,7 +408,9 @@ Control MakeControl(const ControlSpec& s, const fs::path& work_dir) {
   // Scale: a linear run under 1 N gives the strain per newton.
   {
     const auto t0 = std::chrono::steady_clock::now();
-    calculix::Problem linear = problem;
+    calculix::Problem linear = problem;  // a strain scale only: the base held, no contact
+    linear.table = {};
+    for (int v : c.support_nodes) linear.fixed_dofs.push_back({v, 2});
     linear.tractions = unit;
     const calculix::Result r = calculix::RunCalculix(linear, work_dir / "ccx-unit");
     c.ccx_seconds += Seconds(t0);
@@ -423,6 +449,26 @@ Control MakeControl(const ControlSpec& s, const fs::path& work_dir) {
       const std::string what = e.what();
       c.retry_reasons.push_back(what.substr(0, what.find('\n')));
       c.max_force *= 0.6;
+    }
+  }
+
+  // The in-plane gauge: the 3-2-1 set fixes the free in-plane rigid motion of the frictionless
+  // table at two nodes; the recording's shapes are in the base's least-squares gauge instead
+  // (RemoveInPlaneRigidMotion, as calibration's press model reports its shapes).
+  {
+    std::vector<Vec3> rest(fine.points);
+    for (const auto& e : edges.edges) rest.push_back(0.5 * (fine.points[e[0]] + fine.points[e[1]]));
+    std::vector<int> base;
+    for (int v = 0; v < static_cast<int>(rest.size()); ++v)
+      if (std::abs(rest[v].z()) < 1e-7) base.push_back(v);
+    for (calculix::StepResult& step : truth.steps) {
+      std::vector<Vec3> x(rest);
+      for (int v = 0; v < nv; ++v) x[v] += step.displacements[v];
+      for (size_t e = 0; e < edges.edges.size(); ++e) x[nv + e] += step.mid_edge_displacements[e];
+      RemoveInPlaneRigidMotion(rest, base, Vec3::UnitZ(), &x);
+      for (int v = 0; v < nv; ++v) step.displacements[v] = x[v] - rest[v];
+      for (size_t e = 0; e < edges.edges.size(); ++e)
+        step.mid_edge_displacements[e] = x[nv + e] - rest[nv + e];
     }
   }
 
@@ -583,11 +629,12 @@ fs::path WriteControl(const Control& c, const fs::path& dir_in) {
   json in_plane = json::array();
   for (const auto& [v, d] : c.in_plane_dofs) in_plane.push_back({{"fine_node", v + 1}, {"axis", d}});
   t["support"] = {
-      {"model", s.shape == Shape::kLyingCylinder
-                    ? "frictionless table: the flat base strip (truncated cylinder) z fixed, 3-2-1 "
-                      "in-plane set (statically determinate)"
-                    : "frictionless: base z fixed, 3-2-1 in-plane set (statically determinate)"},
+      {"model",
+       "frictionless unilateral table z = 0 (CalculiX GAPUNI per node), 3-2-1 in-plane set on "
+       "base nodes; shapes in the base's least-squares in-plane gauge"},
       {"base_nodes_fine", c.support_nodes.size()},
+      {"table_nodes_fine", c.table_nodes.size()},
+      {"table_stiffness_N_per_m", 1e4 * s.young_modulus * c.fine_median_edge},
       {"in_plane_dofs", in_plane}};
   json forces = json::array();
   for (const ControlFrame& f : c.frames)

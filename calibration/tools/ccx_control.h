@@ -8,10 +8,13 @@
 // linear elastic E, nu, no gravity; each loaded frame is one *STEP from the previous
 // equilibrium. The load is a uniform traction over the fine surface within `footprint_radius`
 // of the reported point (the coarse vertex), total = the reported force, as consistent C3D10
-// nodal loads. Support (a frictionless table z = 0): the base nodes' z fixed and a statically
-// determinate 3-2-1 in-plane set (x, y of the base node nearest the base centre, y of the base
-// node nearest (x_max, y_centre)); a lying cylinder is truncated to a flat base strip of half
-// width r sin(20 deg), which is what is fixed in z.
+// nodal loads. Support (a frictionless table z = 0, which pushes and never pulls): a CalculiX
+// gap element (GAPUNI) from every downward-facing boundary node up to 0.2 of the height to the
+// table, and a statically determinate 3-2-1 in-plane set (x, y of the base node nearest the
+// base centre, y of the base node nearest (x_max, y_centre)); a lying cylinder is truncated to
+// a flat base strip of half width r sin(20 deg) and loaded within a third of it from its axis.
+// The shapes are reported in the base's least-squares in-plane gauge (calibration's
+// RemoveInPlaneRigidMotion), not the 3-2-1 set's.
 //
 // Recording: a different, coarser linear Gmsh mesh of the same rest shape, the clouds of the
 // deformed fine surface (6-node faces split into 4 triangles) seen by calibration's
@@ -59,7 +62,7 @@ struct ControlSpec {
 
 /// The spec of control `seed`: shape, sizes 5-16 cm (each dimension; volume <= 1.5 l), E
 /// log-uniform in [2, 30] kPa, nu uniform in [0.05, 0.45], the load point from the top's centre
-/// to near its edge, 40 % of controls with the load tilted 10-30 deg from vertical, 3-6 loaded
+/// to near its edge (a lying cylinder's within 6 deg of its highest line), vertical, 3-6 loaded
 /// frames, camera 0.5-0.8 m, elevation 25-55 deg, any azimuth, noise 0.0012 z^2 + 0.0003 m.
 ControlSpec DrawControlSpec(unsigned seed);
 
@@ -82,7 +85,8 @@ struct Control {
   double coarse_median_edge = 0;   ///< m
   double fine_median_edge = 0;
   int load_node = 0;               ///< coarse index
-  std::vector<int> support_nodes;  ///< fine corner indices with z fixed
+  std::vector<int> support_nodes;  ///< fine corner indices on the table (z = 0) at rest
+  std::vector<int> table_nodes;    ///< fine corner indices with a gap to the table
   std::vector<std::pair<int, int>> in_plane_dofs;  ///< the 3-2-1 set (fine corner, axis)
   int footprint_triangles = 0;     ///< fine boundary triangles carrying the traction
   double footprint_area = 0;       ///< m^2
