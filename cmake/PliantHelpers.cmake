@@ -79,7 +79,8 @@ function(pliant_add_module_benchmarks)
     target_compile_features(${target} PRIVATE cxx_std_20)
     target_link_libraries(${target} PRIVATE pliant::${ARG_MODULE} ${ARG_LIBS} benchmark::benchmark)
     target_compile_definitions(${target} PRIVATE
-      PLIANT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLIANT_DATA_DIR="${PROJECT_SOURCE_DIR}/calibration/data")
+      PLIANT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PLIANT_DATA_DIR="${PROJECT_SOURCE_DIR}/calibration/data"
+      PLIANT_BINARY_DIR="${PROJECT_BINARY_DIR}")
     add_test(NAME ${target}_smoke COMMAND ${target} --benchmark_min_time=0.01)
     set_tests_properties(${target}_smoke PROPERTIES LABELS bench)
   endforeach()

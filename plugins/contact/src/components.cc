@@ -5,6 +5,7 @@
 #include <iostream>
 #include <map>
 
+#include "body_collision.h"
 #include "pliant/core/error.h"
 #include "pliant/core/registry.h"
 #include "pliant/fem/mesh_io.h"
@@ -96,63 +97,36 @@ void BoxModel::Init() {
 
 // ---------------------------------------------------------------------------- penalty
 
-void PenaltyContactResponse::Init() {
-  world_ = std::make_unique<CollisionWorld>();
-  attached_ = false;
-  for (RigidCollisionModel* m : models)
-    world_->AddRigid(m->shape(), m->PoseAt(0.0), m->group());
-}
+PenaltyContactResponse::PenaltyContactResponse()
+    : collision_(std::make_unique<internal::BodyCollision>()) {}
+PenaltyContactResponse::~PenaltyContactResponse() = default;
+
+void PenaltyContactResponse::Init() { collision_->Build(models.get()); }
 
 void PenaltyContactResponse::Attach(const fem::SoftBody& body) {
-  const fem::TetMesh& mesh = topology->mesh();
-  PLIANT_CHECK_INPUT(static_cast<int>(mesh.points.size()) == body.num_nodes(),
-                     topology.location(), Describe(), ": topology has ", mesh.points.size(),
-                     " nodes, the solver's body ", body.num_nodes(),
-                     ": link the mesh the solver simulates");
-  PLIANT_CHECK_INPUT(!attached_, location(), Describe(),
-                     ": already linked by another solver; one response per body");
-  num_nodes_ = body.num_nodes();
-  surface_ = fem::SurfaceTriangles(mesh);
-  node_area_ = Eigen::VectorXd::Zero(num_nodes_);
-  for (const Triangle& t : surface_) {
-    const double area =
-        0.5 * (mesh.points[t[1]] - mesh.points[t[0]]).cross(mesh.points[t[2]] - mesh.points[t[0]]).norm();
-    for (int v : t) node_area_[v] += area / 3;
-  }
-  deformable_ = world_->AddDeformable(surface_, num_nodes_, body.RestState().x, group());
-  model_force_.assign(models.size(), Vec3::Zero());
-  model_contacts_.assign(models.size(), 0);
-  attached_ = true;
+  collision_->Attach(*topology.get(), topology.location(), Describe(), body.num_nodes(),
+                     body.RestState().x, group());
 }
 
 void PenaltyContactResponse::Reset() {
   active_.clear();
   lambda_.clear();
-  SetPoses(0.0);
-}
-
-void PenaltyContactResponse::SetPoses(double time) {
-  for (std::size_t i = 0; i < models.size(); ++i)
-    world_->SetPose(static_cast<int>(i), models[i]->PoseAt(time));
+  collision_->SetPoses(0.0);
 }
 
 void PenaltyContactResponse::OnBeginStep(const core::StepContext& context) {
   // The solvers find the state at the end of the step: the shapes where they will be then.
-  SetPoses(context.time + context.dt);
+  collision_->SetPoses(context.time + context.dt);
 }
 
 double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
-  PLIANT_ASSERT(attached_ && x.size() == 3 * num_nodes_);
-  world_->UpdateDeformable(deformable_, x);
   const double skin = contactDistance();
-  const DetectionStats stats =
-      world_->Detect({.margin = skin, .max_penetration = maxPenetration() + skin}, found_);
+  const DetectionStats stats = collision_->Detect(
+      x, {.margin = skin, .max_penetration = maxPenetration() + skin}, found_);
   dropped_ = stats.too_deep;
   active_.clear();
   lambda_.clear();
   k_.clear();
-  std::fill(model_force_.begin(), model_force_.end(), Vec3::Zero());
-  std::fill(model_contacts_.begin(), model_contacts_.end(), 0);
   double energy = 0;
   deepest_ = 0;
   for (const Contact& c : found_) {
@@ -161,7 +135,7 @@ double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorX
     double k = stiffness();
     if (areaStiffness() > 0) {
       double area = 0;
-      for (int a = 0; a < 3; ++a) area += c.weights[a] * node_area_[c.nodes[a]];
+      for (int a = 0; a < 3; ++a) area += c.weights[a] * collision_->node_area(c.nodes[a]);
       k = areaStiffness() * area;
     }
     const double lambda = k * depth;
@@ -169,8 +143,6 @@ double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorX
       if (c.weights[a] != 0) f.segment<3>(3 * c.nodes[a]) += (c.weights[a] * lambda) * c.normal;
     energy += 0.5 * k * depth * depth;
     deepest_ = std::max(deepest_, depth);
-    model_force_[c.rigid] -= lambda * c.normal;
-    ++model_contacts_[c.rigid];
     active_.push_back(c);
     lambda_.push_back(lambda);
     k_.push_back(k);
@@ -200,21 +172,10 @@ void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatri
 }
 
 void PenaltyContactResponse::OnEndStep(const core::StepContext& context) {
-  Vec3 total = Vec3::Zero();
-  for (std::size_t i = 0; i < models.size(); ++i) {
-    models[i]->force.set(model_force_[i]);
-    models[i]->contacts.set(model_contacts_[i]);
-    models[i]->origin.set({models[i]->PoseAt(context.time + context.dt).translation});
-    total -= model_force_[i];
-  }
   std::vector<Vec3> points, forces;
-  for (std::size_t i = 0; i < active_.size(); ++i) {
-    points.push_back(active_[i].point_object);
-    forces.push_back(lambda_[i] * active_[i].normal);
-  }
+  contactForce.set(collision_->Report(active_, lambda_, context.time + context.dt, points, forces));
   contactPoints.set(std::move(points));
   contactForces.set(std::move(forces));
-  contactForce.set(total);
   contacts.set(static_cast<int>(active_.size()));
   penetration.set(deepest_);
   droppedContacts.set(dropped_);

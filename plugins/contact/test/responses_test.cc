@@ -1,6 +1,8 @@
-// The penalty response inside the quasi-static Newton solver: a rigid sphere indenting an
-// elastic block against Hertz's solution, the contact force balanced by the support.
+// The contact responses in the quasi-static solvers: a rigid sphere indenting an elastic block
+// against Hertz's solution, the contact force balanced by the load, and the penalty converging
+// to the Lagrange-multiplier solution as its stiffness grows.
 #include "pliant/contact/components.h"
+#include "pliant/contact/lagrangian.h"
 
 #include <gtest/gtest.h>
 
@@ -17,7 +19,8 @@ namespace {
 const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
 std::string Replace(std::string s, const std::string& key, const std::string& value) {
-  for (std::size_t at = s.find(key); at != std::string::npos; at = s.find(key))
+  for (std::size_t at = s.find(key); at != std::string::npos;
+       at = s.find(key, at + value.size()))
     s.replace(at, key.size(), value);
   return s;
 }
@@ -126,6 +129,75 @@ TEST(PenaltyContact, ContactForceBalancesTheLoad) {
   const double load = 1e-5 * static_cast<double>(base.size());
   EXPECT_GT(contact->contacts.value(), 3);
   EXPECT_NEAR(contact->contactForce.value().z(), -load, 1e-6 * load);
+}
+
+
+struct Solution {
+  double force = 0;        // N, on the full block (four quarters)
+  double penetration = 0;  // m
+  std::string status;
+};
+
+// The sphere 0.2 mm into the coarse block, by the penalty (areaStiffness > 0) or by Lagrange
+// multipliers (areaStiffness = 0).
+Solution Press(double area_stiffness) {
+  std::string xml = Replace(Replace(kIndentation, "SIZE", "0.0005"), "STEP", "0.0002");
+  if (area_stiffness == 0) {
+    xml = Replace(xml, "PenaltyContactResponse", "LagrangianContactResponse");
+    xml = Replace(xml, R"(areaStiffness="1e9")", "");
+    xml = Replace(xml, "<StaticSolver", "<ContactStaticSolver");
+    xml = Replace(xml, R"(interactions="@contact")", R"(responses="@contact")");
+    xml = Replace(xml, R"(maxIterations="60")", "");
+  } else {
+    xml = Replace(xml, R"(areaStiffness="1e9")",
+                  "areaStiffness=\"" + std::to_string(area_stiffness) + "\"");
+  }
+  auto scene = core::Scene::LoadString(xml, "press.xml");
+  scene->Init();
+  scene->Step();
+  Solution out;
+  if (area_stiffness == 0) {
+    auto* c = scene->Find<LagrangianContactResponse>("block/contact");
+    out.force = -4 * c->contactForce.value().z();
+    out.penetration = c->penetration.value();
+    out.status = scene->Find<ContactStaticSolver>("block/newton")->status.value();
+  } else {
+    auto* c = scene->Find<PenaltyContactResponse>("block/contact");
+    out.force = -4 * c->contactForce.value().z();
+    out.penetration = c->penetration.value();
+    out.status = scene->Find<fem::StaticSolver>("block/newton")->status.value();
+  }
+  return out;
+}
+
+TEST(LagrangianContact, SphereIndentingABlockFollowsHertzWithoutInterpenetration) {
+  const Solution lagrange = Press(0);
+  ASSERT_EQ(lagrange.status, "converged");
+  const double e_star = 1e4 / (1 - 0.09), delta = 2e-4;
+  const double hertz = 4.0 / 3.0 * e_star * std::sqrt(0.01) * std::pow(delta, 1.5);
+  EXPECT_NEAR(lagrange.force / hertz, 1.0, 0.12);
+  EXPECT_LT(lagrange.penetration, 1e-7);  // the gap tolerance
+  std::printf("Lagrange: force %.6f N (Hertz %.6f N), penetration %.2e m\n", lagrange.force,
+              hertz, lagrange.penetration);
+}
+
+TEST(LagrangianContact, PenaltyConvergesToItAsTheStiffnessGrows) {
+  const Solution lagrange = Press(0);
+  ASSERT_EQ(lagrange.status, "converged");
+  double last_error = 1e9, last_penetration = 1e9;
+  for (double k : {1e7, 1e8, 1e9}) {
+    const Solution penalty = Press(k);
+    ASSERT_EQ(penalty.status, "converged") << "areaStiffness " << k;
+    const double error = std::abs(penalty.force / lagrange.force - 1);
+    std::printf("areaStiffness %.0e Pa/m: force %.6f N (Lagrange %.6f N, %.2e off), "
+                "penetration %.2e m\n", k, penalty.force, lagrange.force, error,
+                penalty.penetration);
+    EXPECT_LT(error, last_error);
+    EXPECT_LT(penalty.penetration, 0.5 * last_penetration);
+    last_error = error;
+    last_penetration = penalty.penetration;
+  }
+  EXPECT_LT(last_error, 0.01);
 }
 
 }  // namespace

@@ -32,6 +32,10 @@
 
 namespace pliant::contact {
 
+namespace internal {
+class BodyCollision;
+}
+
 /// A rigid shape and its pose X_WL = X_WK X_KL: X_KL from translation and rotation, X_WK the
 /// pose of a link of a kinematic model (fields linked to e.g. SchunkHand.linkPositions and
 /// .linkRotations) or the identity, the whole moving at `velocity` (a tool pressing at a rate).
@@ -157,6 +161,8 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
                "Output: points deeper than maxPenetration at the last evaluation (tunnelling: "
                "smaller steps or a stiffer penalty)", .kind = core::FieldKind::kOutput);
 
+  PenaltyContactResponse();
+  ~PenaltyContactResponse() override;
   void Init() override;
   void Attach(const fem::SoftBody& body) override;
   void Reset() override;
@@ -170,19 +176,11 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   const std::vector<double>& forces() const { return lambda_; }
 
  private:
-  void SetPoses(double time);
-  std::unique_ptr<CollisionWorld> world_;
-  std::vector<Triangle> surface_;
-  Eigen::VectorXd node_area_;  // #V rest surface area per node (m^2)
-  int deformable_ = -1;
-  int num_nodes_ = 0;
+  std::unique_ptr<internal::BodyCollision> collision_;
   std::vector<Contact> found_, active_;
   std::vector<double> lambda_, k_;
-  std::vector<Vec3> model_force_;
-  std::vector<int> model_contacts_;
   double deepest_ = 0;
   int dropped_ = 0;
-  bool attached_ = false;
 };
 
 }  // namespace pliant::contact
