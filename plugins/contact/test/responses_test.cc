@@ -200,5 +200,53 @@ TEST(LagrangianContact, PenaltyConvergesToItAsTheStiffnessGrows) {
   EXPECT_LT(last_error, 0.01);
 }
 
+
+// Implicit Euler: a block dropped 1 mm onto a rigid plate (a BoxModel) comes to rest on it,
+// the penalty carrying its weight, with nothing lost through the plate.
+TEST(PenaltyContact, ABlockDroppedOnAPlateSettlesOnItInImplicitEuler) {
+  const char* xml = R"(<?xml version="1.0"?>
+<Node name="root" dt="0.005" gravity="0 0 -9.81">
+  <RequiredPlugin name="fem"/>
+  <RequiredPlugin name="contact"/>
+  <RegularGridTopology name="grid" n="5 5 5" min="-0.01 -0.01 0.001" max="0.01 0.01 0.021"/>
+  <Node name="block">
+    <MechanicalObject name="dof"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="20000" poissonRatio="0.3" method="polar"/>
+    <DiagonalMass name="mass" massDensity="1000"/>
+    <BoxModel name="plate" halfExtents="0.03 0.03 0.005" translation="0 0 -0.005"/>
+    <PenaltyContactResponse name="contact" topology="@../grid" models="@plate"
+                            areaStiffness="1e8"/>
+    <EulerImplicitSolver name="euler" topology="@../grid" state="@dof" forceField="@fem"
+                         mass="@mass" interactions="@contact" linearSolver="cholmod"
+                         rayleighStiffness="0.05" rayleighMass="2"/>
+  </Node>
+</Node>
+)";
+  auto scene = core::Scene::LoadString(xml, "drop.xml");
+  scene->Init();
+  auto* contact = scene->Find<PenaltyContactResponse>("block/contact");
+  auto* dof = scene->Find<fem::MechanicalObject>("block/dof");
+  const double weight = 1000 * 0.02 * 0.02 * 0.02 * 9.81;
+  double lowest = 1;
+  for (int i = 0; i < 600; ++i) {  // 3 s
+    scene->Step();
+    ASSERT_TRUE(scene->Find<fem::EulerImplicitSolver>("block/euler")->valid()) << "step " << i;
+    EXPECT_EQ(contact->droppedContacts.value(), 0) << "step " << i;
+    for (const Vec3& p : dof->position.value()) lowest = std::min(lowest, p.z());
+  }
+  // At rest: the bottom face (25 nodes) on the plate, the plate carrying the weight.
+  EXPECT_EQ(contact->contacts.value(), 25);
+  EXPECT_NEAR(contact->contactForce.value().z(), weight, 0.01 * weight);
+  double speed = 0;
+  for (const Vec3& v : dof->velocity.value()) speed = std::max(speed, v.norm());
+  EXPECT_LT(speed, 1e-4);
+  // The deepest any node went into the plate: the implicit step detects at its start, so at the
+  // impact a node may travel one step (v dt, v = sqrt(2 g h)) before the penalty sees it, and
+  // not further; the plate is 10 mm thick, so nothing tunnels.
+  const double one_step = std::sqrt(2 * 9.81 * 0.001) * 0.005;
+  EXPECT_GT(lowest, -one_step);
+  EXPECT_LT(contact->penetration.value(), 2e-5);
+}
+
 }  // namespace
 }  // namespace pliant::contact
