@@ -203,6 +203,11 @@ std::string WriteDeck(const Problem& p) {
           << Num(p.initial_increment) << ", 1.0, "
         << (p.min_increment == 1e-6 ? std::string("1e-6") : Num(p.min_increment)) << ", "
         << Num(p.max_increment) << "\n";
+      // The table's gap elements open and close during the first iterations of an increment:
+      // CalculiX's default of 4 iterations before it judges divergence (I_0) cuts the
+      // increment until it gives up; 8 (and I_R 10 before the rate test) lets them settle.
+      if (!p.table.points.empty())
+        out << "*CONTROLS, PARAMETERS=TIME INCREMENTATION\n8,10,9,16,10,4,,5,,\n";
     } else {
       out << "*STEP\n*STATIC\n";
     }
