@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pliant/calibration/press_simulation.h"
 #include "pliant/core/atomic_file.h"
 #include "pliant/core/error.h"
 #include "pliant/fem/cylinder_mesh.h"
@@ -281,6 +282,8 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   rec.mesh = mesh;
   rec.gravity = g;
   rec.support = Support{Vec3(centre.x(), centre.y(), z0), Vec3::UnitZ()};
+  const std::vector<int> base_nodes =
+      NodesOnSupport(sim_mesh, *rec.support, std::max(1e-6, 1e-4 * box.diagonal().norm()));
   rec.camera = PlaceVirtualCamera(camera, centre);
 
   // Markers: random boundary vertices of the recording's mesh.
@@ -317,18 +320,25 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
     truth.contact_force = body.contact_force();
     const Vec3 weight = o.gravity ? Vec3(total_mass * g) : Vec3::Zero();
     truth.support_reaction = -(Vec3(0, 0, -force) + weight + truth.contact_force);
+    // The anchors fix the in-plane rigid motion, which a frictionless table leaves free, at two
+    // arbitrary nodes: the recorded shape is in the base's gauge, as the calibration's model.
+    std::vector<Vec3> gauged(body.num_nodes());
+    for (int i = 0; i < body.num_nodes(); ++i) gauged[i] = state.x.segment<3>(3 * i);
+    RemoveInPlaneRigidMotion(sim_mesh.points, base_nodes, Vec3::UnitZ(), &gauged);
+    Eigen::VectorXd shown(body.num_dofs());
+    for (int i = 0; i < body.num_nodes(); ++i) shown.segment<3>(3 * i) = gauged[i];
     truth.load_displacement =
-        state.x.segment<3>(3 * result.load_node) - mesh.points[result.load_node];
+        shown.segment<3>(3 * result.load_node) - mesh.points[result.load_node];
     for (int i = 0; i < body.num_nodes(); ++i)
       truth.max_displacement =
-          std::max(truth.max_displacement, (state.x.segment<3>(3 * i) - sim_mesh.points[i]).norm());
-    result.positions.push_back(state.x);
+          std::max(truth.max_displacement, (shown.segment<3>(3 * i) - sim_mesh.points[i]).norm());
+    result.positions.push_back(shown);
 
     // Depth image of this equilibrium, then the camera's noise.
     Frame frame;
     frame.name = truth.name;
     frame.time = 10.0 * fi;
-    const CloudCounts counts = RenderNoisyCloud(camera, centre, ToVertices(state.x), tris, box,
+    const CloudCounts counts = RenderNoisyCloud(camera, centre, ToVertices(shown), tris, box,
                                                 result.X_cloud_world, &rng, &renderer,
                                                 &frame.cloud);
     truth.points = counts.points;
@@ -349,7 +359,7 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
       Marker m;
       m.node = node;
       m.node_tag = mesh.node_tags.empty() ? node + 1 : mesh.node_tags[node];
-      m.position = state.x.segment<3>(3 * node) +
+      m.position = shown.segment<3>(3 * node) +
                    o.marker_sigma * Vec3(rng.Gauss(), rng.Gauss(), rng.Gauss());
       frame.markers.push_back(m);
     }
