@@ -39,7 +39,7 @@ std::string ErrorOf(const std::string& xml) {
 TEST(ContactComponents, MessyCadMeshesAreRepairedOrToleratedWithACount) {
   // Every S5FH link mesh loads; across them, collapsed triangles are removed and open or
   // non-manifold edges counted, never refused.
-  int removed = 0, open = 0, files = 0, with_open = 0;
+  int files = 0, with_open = 0, with_removed = 0;
   for (const auto& entry : std::filesystem::directory_iterator(kMeshes)) {
     if (entry.path().extension() != ".stl") continue;
     auto scene = core::Scene::LoadString(
@@ -49,14 +49,14 @@ TEST(ContactComponents, MessyCadMeshesAreRepairedOrToleratedWithACount) {
     auto* m = scene->Find<RigidMeshModel>("m");
     ASSERT_NE(m, nullptr);
     EXPECT_FALSE(m->shape().triangles.empty());
-    removed += m->removedTriangles.value();
-    open += m->openEdges.value();
     if (m->openEdges.value() > 0) ++with_open;
+    if (m->removedTriangles.value() > 0) ++with_removed;
     ++files;
   }
   EXPECT_EQ(files, 23);
-  EXPECT_GT(with_open, 0);
-  EXPECT_GT(removed + open, 0);
+  // The meshes as shipped, welded: 12 with open or non-manifold edges, 6 with collapsed triangles.
+  EXPECT_EQ(with_open, 12);
+  EXPECT_EQ(with_removed, 6);
 }
 
 TEST(ContactComponents, BadInputNamesTheSceneLine) {
