@@ -90,6 +90,12 @@ bool ImplicitEulerLinearization::Update(const fem::SoftBodyState& state,
                                         const ConstraintRows& actuators,
                                         const ConstraintRows& effectors, ComplianceBlocks* out) {
   out->valid = false;
+  if (!FreeMotion(state)) return false;
+  Compliance(state, actuators, effectors, out);
+  return true;
+}
+
+bool ImplicitEulerLinearization::FreeMotion(const fem::SoftBodyState& state) {
   const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
   // As fem::ImplicitEulerSolver::Step: a = h (h + ak) K in the force pass, then + (1 + h am) M.
   body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_);
@@ -100,18 +106,25 @@ bool ImplicitEulerLinearization::Update(const fem::SoftBodyState& state,
   if (!cholmod_.Factorize(a_)) return false;
   cholmod_.Solve(b_, dv_free_);
   body_.ProjectFixed(dv_free_);
+  x_free_ = state.x + h * (state.v + dv_free_);
+  return true;
+}
+
+void ImplicitEulerLinearization::Compliance(const fem::SoftBodyState& state,
+                                            const ConstraintRows& actuators,
+                                            const ConstraintRows& effectors,
+                                            ComplianceBlocks* out) {
+  const double h = options_.dt;
   y_.resize(body_.num_dofs(), actuators.size());
   ComputeComplianceBlocks(cholmod_, body_.fixed_dofs(), actuators, effectors, h * h, y_,
                           out->w_aa, out->w_ea);
   y_ /= h * h;  // keep Y = A^-1 H_a^T for Step
-  const Eigen::VectorXd x_free = state.x + h * (state.v + dv_free_);
-  out->actuator_free = actuators.Evaluate(x_free);
-  out->effector_free = effectors.Evaluate(x_free);
+  out->actuator_free = actuators.Evaluate(x_free_);
+  out->effector_free = effectors.Evaluate(x_free_);
   out->actuator_now = actuators.Evaluate(state.x);
   out->effector_now = effectors.Evaluate(state.x);
   out->lambda = Eigen::VectorXd::Zero(actuators.size());
   out->valid = true;
-  return true;
 }
 
 void ImplicitEulerLinearization::Step(const Eigen::VectorXd& lambda,

@@ -10,6 +10,7 @@ void BodyCollision::Build(const std::vector<RigidCollisionModel*>& models) {
   world_ = std::make_unique<CollisionWorld>();
   deformable_ = -1;
   for (RigidCollisionModel* m : models) world_->AddRigid(m->shape(), m->PoseAt(0.0), m->group());
+  ResetPoses(0.0);
 }
 
 void BodyCollision::Attach(const fem::VolumeMeshComponent& topology,
@@ -33,8 +34,24 @@ void BodyCollision::Attach(const fem::VolumeMeshComponent& topology,
 }
 
 void BodyCollision::SetPoses(double time) {
-  for (std::size_t i = 0; i < models_.size(); ++i)
-    world_->SetPose(static_cast<int>(i), models_[i]->PoseAt(time));
+  previous_ = current_;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    current_[i] = models_[i]->PoseAt(time);
+    world_->SetPose(static_cast<int>(i), current_[i]);
+  }
+}
+
+void BodyCollision::ResetPoses(double time) {
+  current_.resize(models_.size());
+  SetPoses(time);
+  previous_ = current_;
+}
+
+Vec3 BodyCollision::RigidDisplacement(const Contact& c) const {
+  const Pose& now = current_[static_cast<std::size_t>(c.rigid)];
+  const Pose& before = previous_[static_cast<std::size_t>(c.rigid)];
+  const Vec3 p_L = now.rotation.transpose() * (c.point_rigid - now.translation);
+  return c.point_rigid - before * p_L;
 }
 
 DetectionStats BodyCollision::Detect(const Eigen::VectorXd& x, const DetectionOptions& options,
@@ -44,17 +61,17 @@ DetectionStats BodyCollision::Detect(const Eigen::VectorXd& x, const DetectionOp
   return world_->Detect(options, out);
 }
 
-Vec3 BodyCollision::Report(const std::vector<Contact>& contacts, const std::vector<double>& lambda,
-                           double time, std::vector<Vec3>& points,
-                           std::vector<Vec3>& forces) const {
+Vec3 BodyCollision::Report(const std::vector<Contact>& contacts, const std::vector<Vec3>& force,
+                           const std::vector<bool>& pushing, double time,
+                           std::vector<Vec3>& points, std::vector<Vec3>& forces) const {
   std::vector<Vec3> on_model(models_.size(), Vec3::Zero());
   std::vector<int> count(models_.size(), 0);
   points.clear();
   forces.clear();
   Vec3 total = Vec3::Zero();
   for (std::size_t i = 0; i < contacts.size(); ++i) {
-    if (lambda[i] <= 0) continue;
-    const Vec3 f = lambda[i] * contacts[i].normal;
+    if (!pushing[i]) continue;
+    const Vec3& f = force[i];
     on_model[contacts[i].rigid] -= f;
     ++count[contacts[i].rigid];
     total += f;

@@ -111,7 +111,7 @@ void PenaltyContactResponse::Attach(const fem::SoftBody& body) {
 void PenaltyContactResponse::Reset() {
   active_.clear();
   lambda_.clear();
-  collision_->SetPoses(0.0);
+  collision_->ResetPoses(0.0);
 }
 
 void PenaltyContactResponse::OnBeginStep(const core::StepContext& context) {
@@ -172,8 +172,10 @@ void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatri
 }
 
 void PenaltyContactResponse::OnEndStep(const core::StepContext& context) {
-  std::vector<Vec3> points, forces;
-  contactForce.set(collision_->Report(active_, lambda_, context.time + context.dt, points, forces));
+  std::vector<Vec3> points, forces, force(active_.size());
+  for (std::size_t i = 0; i < active_.size(); ++i) force[i] = lambda_[i] * active_[i].normal;
+  contactForce.set(collision_->Report(active_, force, std::vector<bool>(active_.size(), true),
+                                      context.time + context.dt, points, forces));
   contactPoints.set(std::move(points));
   contactForces.set(std::move(forces));
   contacts.set(static_cast<int>(active_.size()));

@@ -1,12 +1,14 @@
 #include "pliant/contact/lagrangian.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <optional>
 #include <tuple>
 
 #include "body_collision.h"
+#include "pliant/core/error.h"
 #include "pliant/core/registry.h"
 #include "pliant/fem/blas_threads.h"
 #include "pliant/inverse/contact_pgs.h"
@@ -27,10 +29,19 @@ void LagrangianContactResponse::Attach(int num_nodes, const Eigen::VectorXd& x_r
 }
 
 void LagrangianContactResponse::SetPoses(double time) { collision_->SetPoses(time); }
+void LagrangianContactResponse::ResetPoses(double time) { collision_->ResetPoses(time); }
+
+Vec3 LagrangianContactResponse::RigidDisplacement(const Contact& contact) const {
+  return collision_->RigidDisplacement(contact);
+}
+
+void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts) {
+  collision_->Detect(x, {.margin = proximity(), .max_penetration = maxPenetration()}, contacts);
+}
 
 void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts,
                                        inverse::ConstraintRows& rows, Eigen::VectorXd& gaps) {
-  collision_->Detect(x, {.margin = proximity(), .max_penetration = maxPenetration()}, contacts);
+  Detect(x, contacts);
   rows.rows.clear();
   gaps.resize(static_cast<Eigen::Index>(contacts.size()));
   for (std::size_t i = 0; i < contacts.size(); ++i) {
@@ -48,11 +59,11 @@ void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Con
 }
 
 void LagrangianContactResponse::Report(const std::vector<Contact>& found,
-                                       const Eigen::VectorXd& lambda, const Eigen::VectorXd& gaps,
-                                       double time) {
-  std::vector<double> l(lambda.data(), lambda.data() + lambda.size());
+                                       const std::vector<Vec3>& force,
+                                       const std::vector<bool>& pushing,
+                                       const Eigen::VectorXd& gaps, double time) {
   std::vector<Vec3> points, forces;
-  contactForce.set(collision_->Report(found, l, time, points, forces));
+  contactForce.set(collision_->Report(found, force, pushing, time, points, forces));
   contacts.set(static_cast<int>(points.size()));
   contactPoints.set(std::move(points));
   contactForces.set(std::move(forces));
@@ -64,7 +75,12 @@ void LagrangianContactResponse::Report(const std::vector<Contact>& found,
 void ContactStaticSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
   const Eigen::VectorXd rest = body_->RestState().x;
-  for (LagrangianContactResponse* r : responses) r->Attach(body_->num_nodes(), rest);
+  for (LagrangianContactResponse* r : responses) {
+    PLIANT_CHECK_INPUT(r->friction() == 0, r->friction.location(), Describe(), ": ",
+                       r->Describe(), " has friction ", r->friction(),
+                       "; the quasi-static solver is frictionless (use ContactEulerSolver)");
+    r->Attach(body_->num_nodes(), rest);
+  }
   base_loads_ = body_->point_forces();
   fem::StaticNewtonOptions o;
   o.force_tolerance = 1e-10;
@@ -77,7 +93,7 @@ void ContactStaticSolver::BwdInit() {
 void ContactStaticSolver::Reset() {
   set_ = Set{};
   owner_.clear();
-  for (LagrangianContactResponse* r : responses) r->SetPoses(0.0);
+  for (LagrangianContactResponse* r : responses) r->ResetPoses(0.0);
 }
 
 void ContactStaticSolver::SetLoads(const Set& set) {
@@ -191,20 +207,155 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
   activeContacts.set(active);
   for (std::size_t r = 0; r < responses.size(); ++r) {
     std::vector<Contact> mine;
-    std::vector<double> lambda, gaps;
+    std::vector<Vec3> force;
+    std::vector<bool> pushing;
+    std::vector<double> gaps;
     for (std::size_t i = 0; i < set_.contacts.size(); ++i) {
       if (owner_[i] != static_cast<int>(r)) continue;
+      const double lambda = set_.lambda[static_cast<Eigen::Index>(i)];
       mine.push_back(set_.contacts[i]);
-      lambda.push_back(set_.lambda[static_cast<Eigen::Index>(i)]);
+      force.push_back(lambda * set_.contacts[i].normal);
+      pushing.push_back(lambda > 0);
       gaps.push_back(set_.gaps[static_cast<Eigen::Index>(i)]);
     }
-    responses[r]->Report(
-        mine, Eigen::Map<const Eigen::VectorXd>(lambda.data(), Eigen::Index(lambda.size())),
-        Eigen::Map<const Eigen::VectorXd>(gaps.data(), Eigen::Index(gaps.size())),
-        context.time + context.dt);
+    responses[r]->Report(mine, force, pushing,
+                         Eigen::Map<const Eigen::VectorXd>(gaps.data(), Eigen::Index(gaps.size())),
+                         context.time + context.dt);
   }
   if (result == "newton_failed" || result == "factorization_failed")
     SetInvalid("contact solve: " + result);
+}
+
+// ---------------------------------------------------------------------------- dynamic solver
+
+namespace {
+
+/// Two unit tangents completing the normal n to a right-handed frame (t1, t2, n).
+std::pair<Vec3, Vec3> Tangents(const Vec3& n) {
+  const Vec3 seed = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 t1 = n.cross(seed).normalized();
+  return {t1, n.cross(t1)};
+}
+
+}  // namespace
+
+void ContactEulerSolver::BwdInit() {
+  fem::SoftBodySolverComponent::BwdInit();
+  const Eigen::VectorXd rest = body_->RestState().x;
+  for (LagrangianContactResponse* r : responses) r->Attach(body_->num_nodes(), rest);
+  Reset();
+}
+
+void ContactEulerSolver::Reset() {
+  last_force_.clear();
+  for (LagrangianContactResponse* r : responses) r->ResetPoses(0.0);
+}
+
+void ContactEulerSolver::Solve(const core::StepContext& context) {
+  if (!linearization_ || context.dt != dt_) {
+    fem::ImplicitEulerOptions o;
+    o.dt = context.dt;
+    o.rayleigh_stiffness = rayleighStiffness();
+    o.rayleigh_mass = rayleighMass();
+    linearization_ = std::make_unique<inverse::ImplicitEulerLinearization>(*body_, o);
+    dt_ = context.dt;
+  }
+  const double end = context.time + context.dt;
+  for (LagrangianContactResponse* r : responses) r->SetPoses(end);
+  CopyStateIn();
+  if (!linearization_->FreeMotion(sim_)) {
+    status.set("factorization_failed");
+    SetInvalid("contact solve: factorization_failed");
+    return;
+  }
+  const Eigen::VectorXd& x_free = linearization_->x_free();
+  // Every contact at the free motion, three rows each: the normal, then two tangents.
+  std::vector<Contact> contacts, found;
+  std::vector<int> owner;
+  std::vector<double> mu;
+  for (std::size_t r = 0; r < responses.size(); ++r) {
+    responses[r]->Detect(x_free, found);
+    for (const Contact& c : found) {
+      contacts.push_back(c);
+      owner.push_back(static_cast<int>(r));
+      mu.push_back(responses[r]->friction());
+    }
+  }
+  const auto m = static_cast<Eigen::Index>(contacts.size());
+  inverse::ConstraintRows rows;
+  Eigen::VectorXd rigid_slip(3 * m), lambda0 = Eigen::VectorXd::Zero(3 * m);
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const Contact& k = contacts[static_cast<std::size_t>(c)];
+    const auto [t1, t2] = Tangents(k.normal);
+    const Vec3 moved = responses[static_cast<std::size_t>(owner[c])]->RigidDisplacement(k);
+    const Vec3 directions[3] = {k.normal, t1, t2};
+    const auto it = last_force_.find({owner[c], k.rigid, k.nodes});
+    for (int d = 0; d < 3; ++d) {
+      inverse::ConstraintRow row;
+      for (int a = 0; a < 3; ++a) {
+        if (k.weights[a] == 0) continue;
+        row.nodes.push_back(k.nodes[a]);
+        row.weights.push_back(k.weights[a]);
+      }
+      row.direction = directions[d];
+      rows.rows.push_back(std::move(row));
+      rigid_slip[3 * c + d] = d == 0 ? 0.0 : directions[d].dot(moved);
+      if (it != last_force_.end()) lambda0[3 * c + d] = directions[d].dot(it->second);
+    }
+  }
+  inverse::ComplianceBlocks blocks;
+  linearization_->Compliance(sim_, rows, inverse::ConstraintRows{}, &blocks);
+  // Normal rows: the gap at the free motion; tangent rows: the object point's motion over the
+  // step relative to the rigid point's.
+  Eigen::VectorXd delta_free(3 * m);
+  for (Eigen::Index c = 0; c < m; ++c) {
+    delta_free[3 * c] = contacts[static_cast<std::size_t>(c)].distance;
+    for (int d = 1; d < 3; ++d)
+      delta_free[3 * c + d] =
+          blocks.actuator_free[3 * c + d] - blocks.actuator_now[3 * c + d] - rigid_slip[3 * c + d];
+  }
+  const Eigen::VectorXd mu_v = Eigen::Map<const Eigen::VectorXd>(mu.data(), m);
+  inverse::PgsOptions pgs;
+  pgs.max_iterations = pgsIterations();
+  pgs.tolerance = pgsTolerance();
+  const inverse::PgsResult solved =
+      inverse::SolveCoulombPgs(blocks.w_aa, delta_free, mu_v, lambda0, pgs);
+  linearization_->Step(solved.lambda, sim_);
+  CopyStateOut();
+
+  status.set(m == 0 || solved.converged ? "converged" : "max_iterations");
+  iterations.set(solved.iterations);
+  residual.set(solved.residual);
+  last_force_.clear();
+  int active = 0, sliding = 0;
+  std::vector<std::vector<Contact>> mine(responses.size());
+  std::vector<std::vector<Vec3>> force(responses.size());
+  std::vector<std::vector<bool>> pushing(responses.size());
+  std::vector<std::vector<double>> gaps(responses.size());
+  for (Eigen::Index c = 0; c < m; ++c) {
+    const Contact& k = contacts[static_cast<std::size_t>(c)];
+    const auto [t1, t2] = Tangents(k.normal);
+    const Eigen::Vector3d l = solved.lambda.segment<3>(3 * c);
+    const Vec3 f = l[0] * k.normal + l[1] * t1 + l[2] * t2;
+    const auto r = static_cast<std::size_t>(owner[c]);
+    mine[r].push_back(k);
+    force[r].push_back(f);
+    pushing[r].push_back(l[0] > 0);
+    gaps[r].push_back(solved.delta[3 * c]);
+    if (l[0] > 0) {
+      ++active;
+      last_force_[{owner[c], k.rigid, k.nodes}] = f;
+      if (mu[static_cast<std::size_t>(c)] > 0 &&
+          l.tail<2>().norm() >= mu[static_cast<std::size_t>(c)] * l[0] * (1 - 1e-9))
+        ++sliding;
+    }
+  }
+  activeContacts.set(active);
+  slidingContacts.set(sliding);
+  for (std::size_t r = 0; r < responses.size(); ++r)
+    responses[r]->Report(
+        mine[r], force[r], pushing[r],
+        Eigen::Map<const Eigen::VectorXd>(gaps[r].data(), Eigen::Index(gaps[r].size())), end);
 }
 
 PLIANT_REGISTER_COMPONENT(LagrangianContactResponse, "Contact",
@@ -213,5 +364,8 @@ PLIANT_REGISTER_COMPONENT(LagrangianContactResponse, "Contact",
 PLIANT_REGISTER_COMPONENT(ContactStaticSolver, "Solver",
                           "Quasi-static Newton with frictionless Lagrangian contacts: detection, "
                           "compliance W = H K^-1 H^T, projected Gauss-Seidel, to a fixed point");
+PLIANT_REGISTER_COMPONENT(ContactEulerSolver, "Solver",
+                          "Implicit Euler with Lagrangian contacts and Coulomb friction: free "
+                          "motion, detection, W = h^2 H A^-1 H^T, non-smooth Gauss-Seidel");
 
 }  // namespace pliant::contact

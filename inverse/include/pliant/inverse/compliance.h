@@ -96,6 +96,13 @@ class ImplicitEulerLinearization {
   /// false) when A cannot be factorised. No throw.
   bool Update(const fem::SoftBodyState& state, const ConstraintRows& actuators,
               const ConstraintRows& effectors, ComplianceBlocks* out);
+  /// Update in two parts, for rows that depend on the free motion (contacts detected there):
+  /// FreeMotion assembles and factorises A at `state` and returns false if it cannot;
+  /// x_free() is then x + h (v + A^-1 b). Compliance forms the blocks of the rows at it.
+  bool FreeMotion(const fem::SoftBodyState& state);
+  const Eigen::VectorXd& x_free() const { return x_free_; }
+  void Compliance(const fem::SoftBodyState& state, const ConstraintRows& actuators,
+                  const ConstraintRows& effectors, ComplianceBlocks* out);
   /// Completes the step of the last Update with the forces lambda (no further solve):
   /// dv = dv_free + h Y lambda, Y = A^-1 H_a^T. `state` must be the one given to Update.
   void Step(const Eigen::VectorXd& lambda, fem::SoftBodyState& state) const;
@@ -105,7 +112,7 @@ class ImplicitEulerLinearization {
   fem::ImplicitEulerOptions options_;
   fem::BlockSparseMatrix a_;
   fem::CholmodSolver cholmod_;
-  Eigen::VectorXd f_, b_, kv_, dv_free_;
+  Eigen::VectorXd f_, b_, kv_, dv_free_, x_free_;
   Eigen::MatrixXd y_;
 };
 

@@ -37,6 +37,26 @@ PgsResult SolveContactPgs(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta
                           const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                           const Eigen::VectorXd& lambda0, const PgsOptions& options = {});
 
+/// Coulomb friction [Jean, "The non-smooth contact dynamics method", CMAME 1999; Duriez et al.
+/// 2006; SOFA's UnilateralConstraintResolutionWithFriction]: contact c owns rows 3c (normal: the
+/// gap, m, lambda_n >= 0) and 3c + 1, 3c + 2 (two tangents: the slip of the object point
+/// relative to the rigid one over the step, m, and the friction force lambda_t, N) with
+///   0 <= lambda_n  complementary to  delta_n >= 0,
+///   |lambda_t| <= mu_c lambda_n;  delta_t = 0 if |lambda_t| < mu_c lambda_n (stick), else
+///   lambda_t = -mu_c lambda_n delta_t / |delta_t| (slide: friction opposes the slip).
+/// Non-smooth Gauss-Seidel over the contacts in index order: the normal row projected on
+/// lambda_n >= 0, then the 2x2 tangent block solved and projected on the disc of radius
+/// mu_c lambda_n. mu = 0 is frictionless (lambda_t = 0).
+PgsResult SolveCoulombPgs(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
+                          const Eigen::VectorXd& mu, const Eigen::VectorXd& lambda0,
+                          const PgsOptions& options = {});
+
+/// The largest violation of the Coulomb conditions above, as a distance (m): penetration of a
+/// separated contact, |delta_n| of a pushing one, the slip of a sticking one, and the part of a
+/// sliding one's slip that is not opposite its friction force.
+double CoulombResidual(const Eigen::VectorXd& lambda, const Eigen::VectorXd& delta,
+                       const Eigen::VectorXd& mu);
+
 /// The largest violation of the conditions above, as a distance (m): for each row, |delta_i|
 /// where lambda_i is strictly inside, max(0, -delta_i) at lo, max(0, delta_i) at hi.
 double ComplementarityResidual(const Eigen::VectorXd& lambda, const Eigen::VectorXd& delta,

@@ -21,6 +21,9 @@
 //                        constraints="@fixed" responses="@contact"/>
 #pragma once
 
+#include <array>
+#include <compare>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,6 +48,9 @@ class LagrangianContactResponse final : public core::Component {
                "Deeper points are not contacts (the side of an open mesh is not trusted there)",
                .min = 0.0, .min_open = true);
   PLIANT_FIELD(int, group, -1, "", "Collision group of the body (see the models' group)");
+  PLIANT_FIELD(double, friction, 0.0, "",
+               "Coulomb friction coefficient mu (ContactEulerSolver; 0: frictionless)",
+               .min = 0.0);
   PLIANT_FIELD(Vec3, contactForce, Vec3::Zero(), "N", "Output: total contact force on the body",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, contacts, 0, "", "Output: rows pushing (lambda > 0) at the end of the step",
@@ -64,12 +70,18 @@ class LagrangianContactResponse final : public core::Component {
   // Used by ContactStaticSolver.
   void Attach(int num_nodes, const Eigen::VectorXd& x_rest);
   void SetPoses(double time);
+  void ResetPoses(double time);
   /// The contacts at x, their rows (object point along the normal) and gaps g(x) (m).
   void Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts,
               inverse::ConstraintRows& rows, Eigen::VectorXd& gaps);
-  /// Outputs of the end of a step.
-  void Report(const std::vector<Contact>& contacts, const Eigen::VectorXd& lambda,
-              const Eigen::VectorXd& gaps, double time);
+  /// The contacts at x only.
+  void Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts);
+  /// See internal::BodyCollision::RigidDisplacement.
+  Vec3 RigidDisplacement(const Contact& contact) const;
+  /// Outputs of the end of a step: the force on the object at each contact (N), whether it
+  /// pushes, and the gaps (m).
+  void Report(const std::vector<Contact>& contacts, const std::vector<Vec3>& force,
+              const std::vector<bool>& pushing, const Eigen::VectorXd& gaps, double time);
 
  private:
   std::unique_ptr<internal::BodyCollision> collision_;
@@ -118,6 +130,58 @@ class ContactStaticSolver final : public fem::SoftBodySolverComponent {
   inverse::ComplianceBlocks blocks_;
   Set set_;
   std::vector<int> owner_;  // response of each row
+};
+
+/// Implicit Euler with Lagrangian contacts and Coulomb friction, one linearisation per step
+/// [Duriez et al. 2006; SOFA's FreeMotionAnimationLoop with GenericConstraintSolver]:
+///   1. free motion: the implicit-Euler step of fem::ImplicitEulerSolver (CHOLMOD) without
+///      contact forces, x_free = x + h (v + A^-1 b);
+///   2. detection at x_free with the shapes at the end of the step: every contact within
+///      `proximity` is a normal row (gap g_free, m) and, with friction, two tangent rows (slip
+///      of the object point relative to the rigid point over the step, m);
+///   3. W = h^2 H A^-1 H^T for those rows, delta = W lambda + delta_free;
+///   4. Coulomb non-smooth Gauss-Seidel (inverse::SolveCoulombPgs), warm-started from the
+///      forces of the same contacts at the last step;
+///   5. the step completed with the forces: dv = dv_free + h A^-1 H^T lambda (no new solve).
+/// The forces act over the whole step (N); the gaps are linearised at x_free, so a contact that
+/// starts within the step is held to within the curvature of the surfaces over one step.
+class ContactEulerSolver final : public fem::SoftBodySolverComponent {
+ public:
+  PLIANT_LINK_LIST(LagrangianContactResponse, responses, "Contact sets of the body",
+                   .required = true);
+  PLIANT_FIELD(double, rayleighStiffness, 0.1, "s", "Rayleigh damping on the stiffness",
+               .min = 0.0);
+  PLIANT_FIELD(double, rayleighMass, 0.1, "1/s", "Rayleigh damping on the mass", .min = 0.0);
+  PLIANT_FIELD(int, pgsIterations, 2000, "", "Gauss-Seidel sweep cap per step", .min = 1.0);
+  PLIANT_FIELD(double, pgsTolerance, 1e-8, "",
+               "Converged when the Coulomb residual is below this times |delta_free|_inf",
+               .min = 0.0, .min_open = true);
+  PLIANT_FIELD(std::string, status, "", "",
+               "Output: converged, max_iterations or factorization_failed",
+               .kind = core::FieldKind::kOutput);
+  PLIANT_FIELD(int, iterations, 0, "", "Output: Gauss-Seidel sweeps of the last step",
+               .kind = core::FieldKind::kOutput);
+  PLIANT_FIELD(double, residual, 0.0, "m", "Output: Coulomb residual of the last step",
+               .kind = core::FieldKind::kOutput);
+  PLIANT_FIELD(int, activeContacts, 0, "", "Output: contacts pushing (lambda_n > 0)",
+               .kind = core::FieldKind::kOutput);
+  PLIANT_FIELD(int, slidingContacts, 0, "",
+               "Output: pushing contacts whose friction is at the cone (sliding)",
+               .kind = core::FieldKind::kOutput);
+
+  void BwdInit() override;
+  void Reset() override;
+  void Solve(const core::StepContext& context) override;
+
+ private:
+  struct Last {
+    int owner, rigid;
+    std::array<int, 3> nodes;
+    auto operator<=>(const Last&) const = default;
+  };
+  std::unique_ptr<inverse::ImplicitEulerLinearization> linearization_;
+  double dt_ = 0;
+  std::map<Last, Vec3> last_force_;  // force on the object of each contact at the last step
 };
 
 }  // namespace pliant::contact
