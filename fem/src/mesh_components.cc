@@ -1,6 +1,7 @@
 #include "pliant/fem/mesh_components.h"
 #include "pliant/fem/mesh_topology.h"
 
+#include <Eigen/Geometry>
 #include <filesystem>
 
 #include "pliant/core/registry.h"
@@ -24,6 +25,14 @@ void VolumeMeshComponent::Publish(TetMesh mesh) {
     PLIANT_CHECK_INPUT(!mesh.tetrahedra.empty(), elementOrder.location(), Describe(),
                        ": elementOrder = 2 needs tetrahedra to promote");
     mesh = QuadraticTetMesh(mesh);
+  }
+  const double angle = rotation().norm();
+  if (angle > 0 || translation() != Vec3::Zero()) {
+    // A proper rotation keeps every tetrahedron's orientation and every triangle's winding.
+    const Eigen::Matrix3d r =
+        angle > 0 ? Eigen::AngleAxisd(angle, rotation() / angle).toRotationMatrix()
+                  : Eigen::Matrix3d::Identity();
+    for (Vec3& p : mesh.points) p = r * p + translation();
   }
   mesh_ = std::move(mesh);
   position.set(mesh_.points);

@@ -173,5 +173,35 @@ TEST(MeshComponents, FromXmlThroughThePlugin) {
   EXPECT_NE(error.find("radius"), std::string::npos) << error;
 }
 
+TEST(MeshComponents, RotationAndTranslationPlaceTheMeshKeepingItsElementsPositive) {
+  setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1);
+  auto scene = core::Scene::LoadString(
+      "<Node>\n"
+      "  <RequiredPlugin name='fem'/>\n"
+      "  <CylinderMesh name='a' radius='0.02' height='0.05' elementSize='0.01'/>\n"
+      "  <CylinderMesh name='b' radius='0.02' height='0.05' elementSize='0.01'\n"
+      "                rotation='0 1.5707963267948966 0' translation='-0.045 0.05 0.165'/>\n"
+      "</Node>\n",
+      "placed.xml");
+  scene->Init();
+  const TetMesh& a = scene->Find<CylinderMesh>("a")->mesh();
+  const TetMesh& b = scene->Find<CylinderMesh>("b")->mesh();
+  ASSERT_EQ(a.points.size(), b.points.size());
+  ASSERT_EQ(a.tetrahedra.size(), b.tetrahedra.size());
+  // A quarter turn about y takes (x, y, z) to (z, y, -x); then the translation.
+  for (std::size_t i = 0; i < a.points.size(); ++i) {
+    const Vec3 expected = Vec3(a.points[i].z(), a.points[i].y(), -a.points[i].x()) +
+                          Vec3(-0.045, 0.05, 0.165);
+    EXPECT_LT((b.points[i] - expected).norm(), 1e-15) << i;
+  }
+  for (std::size_t e = 0; e < b.tetrahedra.size(); ++e) {
+    const auto& t = b.tetrahedra[e];
+    const Vec3 p0 = b.points[t[0]];
+    const double volume =
+        (b.points[t[1]] - p0).cross(b.points[t[2]] - p0).dot(b.points[t[3]] - p0) / 6;
+    EXPECT_GT(volume, 0) << e;
+  }
+}
+
 }  // namespace
 }  // namespace pliant::fem

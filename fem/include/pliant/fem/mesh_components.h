@@ -26,6 +26,9 @@ class VolumeMeshComponent : public core::Component {
                "1: linear tetrahedra as given; 2: promoted to quadratic 10-node ones (a node at "
                "each edge midpoint, numbered after the given nodes; the surface split in four)",
                .min = 1.0, .max = 2.0);
+  PLIANT_FIELD(Vec3, rotation, Vec3::Zero(), "rad",
+               "Rotation of the mesh as a rotation vector (axis times angle), applied first");
+  PLIANT_FIELD(Vec3, translation, Vec3::Zero(), "m", "Translation of the mesh, applied second");
   PLIANT_FIELD(std::vector<Vec3>, position, {}, "m", "Output: rest positions of the nodes",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(std::vector<Tetra>, tetrahedra, {}, "",
