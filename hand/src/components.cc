@@ -279,11 +279,57 @@ void CLIKController::Solve(const core::StepContext& context) {
   UpdateOutputs();
 }
 
+// ---------------------------------------------------------------------------------------------
+
+void MotorTrajectory::Init() {
+  hand->EnsureInitialized();
+  const int nm = hand->model().num_motors();
+  const std::vector<double>& t = times();
+  const std::vector<double>& p = positions();
+  PLIANT_CHECK_INPUT(!t.empty(), Where(times, *this), Describe(), ": times is empty");
+  for (std::size_t j = 1; j < t.size(); ++j)
+    PLIANT_CHECK_INPUT(t[j] > t[j - 1], Where(times, *this), Describe(), ": times[", j,
+                       "] = ", t[j], " s does not follow times[", j - 1, "] = ", t[j - 1], " s");
+  PLIANT_CHECK_INPUT(p.size() == t.size() * std::size_t(nm), Where(positions, *this), Describe(),
+                     ": positions has ", p.size(), " values, expected motors x times = ", nm,
+                     " x ", t.size(), " = ", t.size() * std::size_t(nm));
+  for (std::size_t j = 0; j < t.size(); ++j) {
+    for (int k = 0; k < nm; ++k) {
+      const Motor& motor = hand->model().motors()[k];
+      const double v = p[j * nm + k];
+      PLIANT_CHECK_INPUT(std::isfinite(v) && v >= motor.lower && v <= motor.upper,
+                         Where(positions, *this), Describe(), ": waypoint ", j, " (t = ", t[j],
+                         " s): motor ", k, " '", motor.name, "' = ", v,
+                         " rad is outside its limits [", motor.lower, ", ", motor.upper, "]");
+    }
+  }
+}
+
+Eigen::VectorXd MotorTrajectory::At(double time) const {
+  const std::vector<double>& t = times();
+  const int nm = hand->model().num_motors();
+  const Eigen::Map<const Eigen::MatrixXd> p(positions().data(), nm, Eigen::Index(t.size()));
+  if (time <= t.front()) return p.col(0);
+  if (time >= t.back()) return p.col(Eigen::Index(t.size()) - 1);
+  const auto j = Eigen::Index(std::upper_bound(t.begin(), t.end(), time) - t.begin());
+  const double s = (time - t[j - 1]) / (t[j] - t[j - 1]);
+  return (1 - s) * p.col(j - 1) + s * p.col(j);
+}
+
+void MotorTrajectory::Reset() { hand->SetMotorPositions(At(0.0)); }
+
+void MotorTrajectory::OnBeginStep(const core::StepContext& context) {
+  hand->SetMotorPositions(At(context.time + context.dt));
+}
+
 PLIANT_REGISTER_COMPONENT(SchunkHand, "Robot",
                           "A robot hand from a URDF (default: the SCHUNK S5FH) with mechanical "
                           "synergies; outputs fingertip positions and link poses");
 PLIANT_REGISTER_COMPONENT(FingertipTargets, "Controller",
                           "Desired fingertip positions of the fingers in contact");
+PLIANT_REGISTER_COMPONENT(MotorTrajectory, "Controller",
+                          "Motor positions interpolated in time between waypoints, set on a hand "
+                          "every step");
 PLIANT_REGISTER_COMPONENT(CLIKController, "Controller",
                           "Closed-loop inverse kinematics of the synergy Jacobian driving a "
                           "hand's motors towards fingertip targets");

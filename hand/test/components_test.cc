@@ -168,5 +168,45 @@ TEST_F(HandComponentsTest, BadInputIsReportedWithTheSceneLine) {
                         "expected 9 (one per motor) or none"));
 }
 
+TEST_F(HandComponentsTest, MotorTrajectoryInterpolatesTheMotorsInTimeAndHoldsThem) {
+  auto scene = Load(
+      "<SchunkHand name='svh'/>\n"
+      "<MotorTrajectory name='close' hand='@svh' times='0.02 0.06'\n"
+      "  positions='0 0 0.2 0.1 0 0 0 0 0   0.4 0 0.6 0.5 0 0 0 0 0.2'/>\n");
+  scene->Init();
+  auto* hand = scene->Find<SchunkHand>("svh");
+  ASSERT_NE(hand, nullptr);
+  // Each step sets the positions at its end: held before the first waypoint, linear between,
+  // held after the last.
+  const double expected[][2] = {{0.01, 0.2}, {0.02, 0.2}, {0.03, 0.3}, {0.04, 0.4},
+                                {0.05, 0.5}, {0.06, 0.6}, {0.07, 0.6}};
+  for (const auto& e : expected) {
+    scene->Step();
+    EXPECT_NEAR(hand->motorPositions()[2], e[1], 1e-12) << "t " << e[0];
+    EXPECT_NEAR(hand->motorPositions()[0], e[1] - 0.2, 1e-12) << "t " << e[0];
+  }
+  // The fingertips follow the motors (forward kinematics of the last positions).
+  KinematicsData data(test::RightHand());
+  ComputeFingertipKinematics(test::RightHand(), hand->motor_positions(), &data);
+  EXPECT_LT((hand->fingertipPositions()[1] - data.p_WT.col(1)).norm(), 1e-12);
+}
+
+TEST_F(HandComponentsTest, MotorTrajectoryBadInputIsReportedWithTheSceneLine) {
+  EXPECT_THAT(InitError(Load("<SchunkHand name='svh'/>\n"
+                             "<MotorTrajectory name='m' hand='@svh' times='0 1' "
+                             "positions='0 0 0 0 0 0 0 0 0'/>\n")),
+              HasSubstr("hand.xml:4: error: MotorTrajectory '/m': positions has 9 values, "
+                        "expected motors x times = 9 x 2 = 18"));
+  EXPECT_THAT(InitError(Load("<SchunkHand name='svh'/>\n"
+                             "<MotorTrajectory name='m' hand='@svh' times='1 1' "
+                             "positions='0 0 0 0 0 0 0 0 0  0 0 0 0 0 0 0 0 0'/>\n")),
+              HasSubstr("times[1] = 1 s does not follow times[0] = 1 s"));
+  EXPECT_THAT(InitError(Load("<SchunkHand name='svh'/>\n"
+                             "<MotorTrajectory name='m' hand='@svh' times='0' "
+                             "positions='2 0 0 0 0 0 0 0 0'/>\n")),
+              HasSubstr("waypoint 0 (t = 0 s): motor 0 'Right_Hand_Thumb_Flexion' = 2 rad is "
+                        "outside its limits [0, 0.9704]"));
+}
+
 }  // namespace
 }  // namespace pliant::hand

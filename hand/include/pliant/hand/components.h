@@ -109,6 +109,27 @@ class FingertipTargets final : public core::Component {
   void Init() override;
 };
 
+/// Motor positions linearly interpolated in time between waypoints and held outside them, set
+/// on a hand at the start of every step (the positions at its end, where the solvers of the step
+/// solve for): a hand closing by its motors without a controller. List it before the
+/// components that read the hand's link poses in their own step start (contact responses).
+class MotorTrajectory final : public core::Component {
+ public:
+  PLIANT_LINK(SchunkHand, hand, "The hand whose motors it sets", .required = true);
+  PLIANT_FIELD(std::vector<double>, times, {}, "s", "Waypoint times, strictly increasing",
+               .required = true);
+  PLIANT_FIELD(std::vector<double>, positions, {}, "rad",
+               "Motor positions of every waypoint, time-major: motors x times values, each "
+               "within its motor's limits", .required = true);
+
+  void Init() override;
+  void Reinit() override { Init(); }
+  void Reset() override;
+  void OnBeginStep(const core::StepContext& context) override;
+  /// The interpolated motor positions at time t (s).
+  Eigen::VectorXd At(double t) const;
+};
+
 class CLIKController final : public core::Component, public core::Solver {
  public:
   PLIANT_LINK(SchunkHand, hand, "The hand whose motors are driven", .required = true);
