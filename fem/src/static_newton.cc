@@ -143,6 +143,18 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
       report.status = NewtonStatus::kLinearSolverFailed;
       break;
     }
+    if (it == 0) {
+      // With no load and a start at equilibrium, the residual is round-off and a reference
+      // made of it is never beaten: the reference is at least the force that displaces the
+      // body by 1e-5 of its size, k_max L 1e-5 (k_max the largest diagonal of K), so that an
+      // unloaded body converges at once and a loaded one is unaffected.
+      double k_max = 0;
+      for (int i = 0; i < k_.num_block_rows(); ++i) {
+        const double* b = k_.block(k_.BlockIndex(i, i));
+        k_max = std::max({k_max, b[0], b[4], b[8]});
+      }
+      load = std::max(load, 1e-5 * k_max * length_);
+    }
     double alpha = 1;
     const double slope = f_.dot(dx_);  // -dPi/dalpha at alpha = 0
     const double energy0 = energy;

@@ -195,6 +195,22 @@ TEST(StaticNewton, ReportsNonConvergenceWithoutThrowing) {
   EXPECT_EQ(r.iterations, 1);
 }
 
+// An unloaded body at rest is at equilibrium: the solver says so at once, for every method,
+// although its residual is round-off (against which a relative test is never met).
+TEST(StaticNewton, AnUnloadedBodyAtRestConvergesAtOnce) {
+  for (FemMethod method : {FemMethod::kSmall, FemMethod::kLarge, FemMethod::kPolar}) {
+    const TetMesh mesh = MakeRegularGridTetMesh({5, 3, 3}, {0, 0, 0}, Vec3(0.04, 0.02, 0.02));
+    SoftBody body(mesh, Material(method), LumpedMassFromDensity(mesh, 100));
+    body.SetFixedNodes(SelectNodesInBox(mesh.points, Vec3(-1, -1, -1), Vec3(1e-4, 1, 1)));
+    StaticNewtonSolver solver(body, {});
+    SoftBodyState state = body.RestState();
+    const NewtonReport r = solver.Solve(state);
+    EXPECT_EQ(r.status, NewtonStatus::kConverged) << static_cast<int>(method);
+    EXPECT_EQ(r.iterations, 1) << static_cast<int>(method);
+    EXPECT_LT((state.x - body.RestState().x).lpNorm<Eigen::Infinity>(), 1e-15);
+  }
+}
+
 // The increment test on the next step, estimated at the last step's rate, skips the iteration
 // that only confirms convergence, and the result still meets the displacement tolerance
 // against a solve to round-off: a cantilever bent to large rotation under its weight.
