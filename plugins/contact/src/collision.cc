@@ -489,6 +489,7 @@ void CollisionWorld::Impl::Pair(int ri, int di, const DetectionOptions& options,
   }
   if (!is_mesh) return;
   // Rigid mesh vertices against the deformable surface.
+  const std::size_t first_rigid_vertex = out.size();
   fcl::AABBd box = d.bvh->getBV(0).bv;
   box.min_.array() -= reach;
   box.max_.array() += reach;
@@ -511,8 +512,26 @@ void CollisionWorld::Impl::Pair(int ri, int di, const DetectionOptions& options,
     c.point_rigid = q_W;
     c.normal = len > 1e-12 ? Vec3(-sign * offset / len) : Vec3(-pseudo);
     c.distance = sign * len;
+    c.object_triangle = hit.triangle;
     emit(c);
   }
+  if (!options.one_per_object_triangle) return;
+  // The closest (deepest) rigid vertex of each object triangle: a CAD mesh finer than the
+  // object puts many vertices on one triangle, rows that are nearly parallel (W near singular)
+  // and, for a penalty scaled by the object's area, counted once each.
+  // Sorted by triangle then distance, stable: the first of each triangle is kept, in the order
+  // of the triangles (deterministic).
+  std::stable_sort(out.begin() + std::ptrdiff_t(first_rigid_vertex), out.end(),
+                   [](const Contact& a, const Contact& b) {
+                     return a.object_triangle != b.object_triangle
+                                ? a.object_triangle < b.object_triangle
+                                : a.distance < b.distance;
+                   });
+  std::size_t kept = first_rigid_vertex;
+  for (std::size_t i = first_rigid_vertex; i < out.size(); ++i)
+    if (i == first_rigid_vertex || out[i].object_triangle != out[kept - 1].object_triangle)
+      out[kept++] = out[i];
+  out.resize(kept);
 }
 
 DetectionStats CollisionWorld::Detect(const DetectionOptions& options,

@@ -122,7 +122,9 @@ void PenaltyContactResponse::OnBeginStep(const core::StepContext& context) {
 double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   const double skin = contactDistance();
   const DetectionStats stats = collision_->Detect(
-      x, {.margin = skin, .max_penetration = maxPenetration() + skin}, found_);
+      x, {.margin = skin,
+          .max_penetration = maxPenetration() + skin,
+          .one_per_object_triangle = true}, found_);
   dropped_ = stats.too_deep;
   active_.clear();
   lambda_.clear();

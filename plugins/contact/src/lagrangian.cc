@@ -36,7 +36,9 @@ Vec3 LagrangianContactResponse::RigidDisplacement(const Contact& contact) const 
 }
 
 void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts) {
-  collision_->Detect(x, {.margin = proximity(), .max_penetration = maxPenetration()}, contacts);
+  collision_->Detect(x, {.margin = proximity(),
+                      .max_penetration = maxPenetration(),
+                      .one_per_object_triangle = true}, contacts);
 }
 
 void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts,

@@ -281,6 +281,60 @@ TEST(CollisionWorld, DetectionMatchesBruteForceOnRandomDeformedMeshes) {
   }
 }
 
+// A rigid mesh finer than the object puts many vertices near one object triangle; the
+// responses' reduction keeps the closest of them per triangle and nothing else changes.
+TEST(CollisionWorld, TheReductionKeepsTheClosestRigidVertexOfEachObjectTriangle) {
+  Block b = MakeBlock(6, 0.0003);  // coarse: 8 mm triangles
+  // A fine plate: a 21 x 21 grid of vertices, 1 mm apart, slightly into the block's top.
+  RigidShape plate;
+  plate.kind = RigidShape::Kind::kMesh;
+  const int n = 21;
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i)
+      plate.vertices.emplace_back(0.01 + 0.001 * i, 0.01 + 0.001 * j,
+                                  -0.0005 + 0.0002 * std::sin(3.0 * i + j));
+  for (int j = 0; j + 1 < n; ++j)
+    for (int i = 0; i + 1 < n; ++i) {
+      const int a = j * n + i;
+      plate.triangles.push_back({a, a + 1, a + n + 1});
+      plate.triangles.push_back({a, a + n + 1, a + n});
+    }
+  Pose X;
+  X.translation = Vec3(0, 0, 0.02);  // on the top face
+  auto detect = [&](bool reduce) {
+    CollisionWorld world;
+    world.AddRigid(plate, X);
+    world.AddDeformable(b.surface, static_cast<int>(b.x.size()), Flatten(b.x));
+    std::vector<Contact> contacts;
+    world.Detect({.margin = 0.001, .max_penetration = 0.003, .one_per_object_triangle = reduce},
+                 contacts);
+    return contacts;
+  };
+  const std::vector<Contact> all = detect(false), reduced = detect(true);
+  std::map<int, double> closest;  // object triangle -> smallest signed distance
+  std::size_t object_vertices = 0;
+  for (const Contact& c : all) {
+    if (c.object_triangle < 0) {
+      ++object_vertices;
+      continue;
+    }
+    auto [it, fresh] = closest.emplace(c.object_triangle, c.distance);
+    if (!fresh) it->second = std::min(it->second, c.distance);
+  }
+  std::map<int, double> kept;
+  std::size_t kept_object_vertices = 0;
+  for (const Contact& c : reduced) {
+    if (c.object_triangle < 0) {
+      ++kept_object_vertices;
+      continue;
+    }
+    EXPECT_TRUE(kept.emplace(c.object_triangle, c.distance).second) << "twice " << c.object_triangle;
+  }
+  EXPECT_EQ(kept_object_vertices, object_vertices);  // the object's own vertices are untouched
+  EXPECT_EQ(kept, closest);
+  EXPECT_GT(all.size() - object_vertices, 4 * kept.size());  // many vertices per triangle
+}
+
 TEST(CollisionWorld, RefittedTreeFindsWhatAFreshOneFinds) {
   Block b = MakeBlock(10, 0.0);
   const RigidShape ball = Icosphere(0.008, 2);

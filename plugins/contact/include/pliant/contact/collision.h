@@ -67,6 +67,8 @@ struct Contact {
   int rigid = -1;          ///< rigid model id (CollisionWorld::AddRigid)
   int deformable = -1;     ///< deformable model id (CollisionWorld::AddDeformable)
   int rigid_triangle = -1; ///< kMesh: the triangle of the closest point, else -1
+  /// A rigid mesh's vertex: the index of the object's surface triangle it is closest to, else -1.
+  int object_triangle = -1;
   /// The object-side point as barycentric weights of three nodes of the deformable body (node
   /// indices of the FEM state, not of the surface). A deformable vertex: {v, v, v}, {1, 0, 0}.
   std::array<int, 3> nodes{};
@@ -87,6 +89,9 @@ struct DetectionOptions {
   /// Points deeper than this inside a shape (m, > 0) are not contacts: past it, the side of an
   /// open or non-manifold CAD mesh cannot be trusted, and a response would push the wrong way.
   double max_penetration = 0.002;
+  /// Keep, of a rigid mesh's vertices against one object triangle, only the closest: the
+  /// contact reduction of the responses (a fine CAD mesh on a coarser object).
+  bool one_per_object_triangle = false;
 };
 
 struct DetectionStats {
@@ -122,7 +127,8 @@ class CollisionWorld {
 
   /// Every contact with -max_penetration <= distance < margin between rigid and deformable
   /// models, overwriting `contacts`, in a deterministic order (rigid id, deformable id, the
-  /// object's vertices then the rigid mesh's vertices, by index). Deformable-deformable pairs
+  /// object's vertices then the rigid mesh's vertices, by index; with one_per_object_triangle
+  /// the latter by object triangle). Deformable-deformable pairs
   /// are not tested.
   DetectionStats Detect(const DetectionOptions& options, std::vector<Contact>& contacts);
 
