@@ -186,6 +186,7 @@ void SoftBodySolverComponent::CopyStateOut() {
     v[i] = sim_.v.segment<3>(3 * i);
   }
   forceField->invertedElements.set(body_->fem_data().num_inverted);
+  for (BodyInteractionComponent* interaction : interactions) interaction->AtEndOfStep(sim_.x);
   if (contact) {
     contact->contactForce.set(body_->contact_force());
     contact->contacts.set(body_->num_contacts());

@@ -173,6 +173,11 @@ void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatri
   }
 }
 
+void PenaltyContactResponse::AtEndOfStep(const Eigen::VectorXd& x) {
+  scratch_.setZero(x.size());
+  AddForce(x, scratch_);
+}
+
 void PenaltyContactResponse::OnEndStep(const core::StepContext& context) {
   std::vector<Vec3> points, forces, force(active_.size());
   for (std::size_t i = 0; i < active_.size(); ++i) force[i] = lambda_[i] * active_[i].normal;

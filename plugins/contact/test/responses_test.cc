@@ -232,7 +232,11 @@ TEST(PenaltyContact, ABlockDroppedOnAPlateSettlesOnItInImplicitEuler) {
     scene->Step();
     ASSERT_TRUE(scene->Find<fem::EulerImplicitSolver>("block/euler")->valid()) << "step " << i;
     EXPECT_EQ(contact->droppedContacts.value(), 0) << "step " << i;
-    for (const Vec3& p : dof->position.value()) lowest = std::min(lowest, p.z());
+    double step_lowest = 1;
+    for (const Vec3& p : dof->position.value()) step_lowest = std::min(step_lowest, p.z());
+    lowest = std::min(lowest, step_lowest);
+    // The outputs describe the state the step ended at (the plate's top is z = 0).
+    EXPECT_NEAR(contact->penetration.value(), std::max(0.0, -step_lowest), 1e-15) << "step " << i;
   }
   // At rest: the bottom face (25 nodes) on the plate, the plate carrying the weight.
   EXPECT_EQ(contact->contacts.value(), 25);

@@ -20,6 +20,10 @@ class BodyInteraction {
   /// a += k_factor K, K = -df/dx at the x of the last AddForce, within the block pattern of the
   /// body's elements (couplings between nodes of one element only).
   virtual void AddStiffness(double k_factor, BlockSparseMatrix& a) const = 0;
+  /// The positions a solver's step ended at (3N, m), for what the interaction reports: the
+  /// implicit-Euler step evaluates the forces once, where it starts, and its outputs would
+  /// otherwise describe that state.
+  virtual void AtEndOfStep(const Eigen::VectorXd& x) { (void)x; }
 };
 
 }  // namespace pliant::fem

@@ -148,17 +148,17 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   PLIANT_FIELD(int, group, -1, "", "Collision group of the body (see the models' group)");
   PLIANT_FIELD(Vec3, contactForce, Vec3::Zero(), "N", "Output: total contact force on the body",
                .kind = core::FieldKind::kOutput);
-  PLIANT_FIELD(int, contacts, 0, "", "Output: active contacts (pushing) of the last evaluation",
+  PLIANT_FIELD(int, contacts, 0, "", "Output: active contacts (pushing) at the end of the step",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(double, penetration, 0.0, "m",
-               "Output: deepest penetration past the skin of the last evaluation",
+               "Output: deepest penetration past the skin at the end of the step",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(std::vector<Vec3>, contactPoints, {}, "m",
                "Output: object-side points of the active contacts", .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(std::vector<Vec3>, contactForces, {}, "N",
                "Output: the force on the object at each of them", .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, droppedContacts, 0, "",
-               "Output: points deeper than maxPenetration at the last evaluation (tunnelling: "
+               "Output: points deeper than maxPenetration at the end of the step (tunnelling: "
                "smaller steps or a stiffer penalty)", .kind = core::FieldKind::kOutput);
 
   PenaltyContactResponse();
@@ -170,6 +170,8 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   void OnEndStep(const core::StepContext& context) override;
   double AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) override;
   void AddStiffness(double k_factor, fem::BlockSparseMatrix& a) const override;
+  /// Detects again at the step's end state: the outputs are the contacts there.
+  void AtEndOfStep(const Eigen::VectorXd& x) override;
 
   /// The active contacts of the last evaluation and their forces lambda (N).
   const std::vector<Contact>& active_contacts() const { return active_; }
@@ -179,6 +181,7 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   std::unique_ptr<internal::BodyCollision> collision_;
   std::vector<Contact> found_, active_;
   std::vector<double> lambda_, k_;
+  Eigen::VectorXd scratch_;
   double deepest_ = 0;
   int dropped_ = 0;
 };
