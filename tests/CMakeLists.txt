@@ -16,6 +16,13 @@ if(TARGET pliant_render AND TARGET pliant_hand)
   target_compile_definitions(hand_snapshot_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
 endif()
 
+if(TARGET pliant_render AND TARGET pliant_hand AND TARGET pliant_contact)
+  pliant_add_test(NAME contact_snapshot_test SOURCES contact_snapshot_test.cc LIBS pliant::render
+    LABELS regression)
+  add_dependencies(contact_snapshot_test pliant pliant_hand pliant_render pliant_contact pliant_fem)
+  target_compile_definitions(contact_snapshot_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
+endif()
+
 pliant_add_test(NAME registry_test SOURCES registry_test.cc LIBS pliant::core LABELS unit)
 add_dependencies(registry_test pliant)
 target_compile_definitions(registry_test PRIVATE PLIANT_EXECUTABLE="$<TARGET_FILE:pliant>")
