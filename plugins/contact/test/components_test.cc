@@ -11,11 +11,11 @@
 
 #include "pliant/core/error.h"
 #include "pliant/core/scene.h"
+#include "contact_test_util.h"
 
 namespace pliant::contact {
 namespace {
 
-const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 const std::string kMeshes = PLIANT_SOURCE_DIR "/hand/data/s5fh/meshes";
 
 std::string Scene(const std::string& model) {

@@ -14,11 +14,11 @@
 #include "pliant/core/scene.h"
 #include "pliant/fem/mechanics_components.h"
 #include "pliant/fem/mesh_components.h"
+#include "contact_test_util.h"
 
 namespace pliant::contact {
 namespace {
 
-const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
 TEST(FingerOnCylinder, TheIndexFingerPressesTheCylinderThroughItsLinkMeshes) {
   const std::filesystem::path work = std::filesystem::path(::testing::TempDir()) / "finger";

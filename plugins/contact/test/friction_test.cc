@@ -14,18 +14,13 @@
 #include "pliant/core/error.h"
 #include "pliant/core/scene.h"
 #include "pliant/fem/mechanics_components.h"
+#include "contact_test_util.h"
 
 namespace pliant::contact {
 namespace {
 
-const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
-std::string Replace(std::string s, const std::string& key, const std::string& value) {
-  for (std::size_t at = s.find(key); at != std::string::npos;
-       at = s.find(key, at + value.size()))
-    s.replace(at, key.size(), value);
-  return s;
-}
+using testing::Replace;
 
 // A 20 mm cube of 8 g resting on a support whose top is z = 0.
 const char* kIncline = R"(<?xml version="1.0"?>

@@ -12,18 +12,13 @@
 
 #include "pliant/core/error.h"
 #include "pliant/core/scene.h"
+#include "contact_test_util.h"
 
 namespace pliant::contact {
 namespace {
 
-const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
-std::string Replace(std::string s, const std::string& key, const std::string& value) {
-  for (std::size_t at = s.find(key); at != std::string::npos;
-       at = s.find(key, at + value.size()))
-    s.replace(at, key.size(), value);
-  return s;
-}
+using testing::Replace;
 
 // A quarter of a 60 x 60 x 30 mm block (symmetry planes x = 0 and y = 0, the base fixed), its
 // top at z = 0, refined under the sphere; the sphere (R = 10 mm) starts touching the top at the
