@@ -15,6 +15,46 @@
 
 namespace pliant::contact {
 
+namespace {
+
+/// Two unit tangents completing the normal n to a right-handed frame (t1, t2, n).
+std::pair<Vec3, Vec3> Tangents(const Vec3& n) {
+  const Vec3 seed = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 t1 = n.cross(seed).normalized();
+  return {t1, n.cross(t1)};
+}
+
+/// The row directions of a contact: its normal, then (per = 3) its two tangents.
+std::array<Vec3, 3> Directions(const Contact& c) {
+  const auto [t1, t2] = Tangents(c.normal);
+  return {c.normal, t1, t2};
+}
+
+/// Appends the `per` rows of contact c: its object point along each direction.
+void AppendRows(const Contact& c, int per, inverse::ConstraintRows& rows) {
+  const std::array<Vec3, 3> directions = Directions(c);
+  for (int d = 0; d < per; ++d) {
+    inverse::ConstraintRow row;
+    for (int a = 0; a < 3; ++a) {
+      if (c.weights[a] == 0) continue;
+      row.nodes.push_back(c.nodes[a]);
+      row.weights.push_back(c.weights[a]);
+    }
+    row.direction = directions[d];
+    rows.rows.push_back(std::move(row));
+  }
+}
+
+/// The force on the object of a contact from its `per` multipliers.
+Vec3 ForceOf(const Contact& c, int per, const double* lambda) {
+  const std::array<Vec3, 3> directions = Directions(c);
+  Vec3 f = Vec3::Zero();
+  for (int d = 0; d < per; ++d) f += lambda[d] * directions[d];
+  return f;
+}
+
+}  // namespace
+
 // ---------------------------------------------------------------------------- response
 
 LagrangianContactResponse::LagrangianContactResponse()
@@ -41,25 +81,6 @@ void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Con
                       .one_per_object_triangle = true}, contacts);
 }
 
-void LagrangianContactResponse::Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts,
-                                       inverse::ConstraintRows& rows, Eigen::VectorXd& gaps) {
-  Detect(x, contacts);
-  rows.rows.clear();
-  gaps.resize(static_cast<Eigen::Index>(contacts.size()));
-  for (std::size_t i = 0; i < contacts.size(); ++i) {
-    const Contact& c = contacts[i];
-    inverse::ConstraintRow row;
-    for (int a = 0; a < 3; ++a) {
-      if (c.weights[a] == 0) continue;
-      row.nodes.push_back(c.nodes[a]);
-      row.weights.push_back(c.weights[a]);
-    }
-    row.direction = c.normal;
-    rows.rows.push_back(std::move(row));
-    gaps[static_cast<Eigen::Index>(i)] = c.distance;
-  }
-}
-
 void LagrangianContactResponse::Report(const std::vector<Contact>& found,
                                        const std::vector<Vec3>& force,
                                        const std::vector<bool>& pushing,
@@ -77,11 +98,10 @@ void LagrangianContactResponse::Report(const std::vector<Contact>& found,
 void ContactStaticSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
   const Eigen::VectorXd rest = body_->RestState().x;
+  per_ = 1;
   for (LagrangianContactResponse* r : responses) {
-    PLIANT_CHECK_INPUT(r->friction() == 0, r->friction.location(), Describe(), ": ",
-                       r->Describe(), " has friction ", r->friction(),
-                       "; the quasi-static solver is frictionless (use ContactEulerSolver)");
     r->Attach(body_->num_nodes(), rest);
+    if (r->friction() > 0) per_ = 3;
   }
   base_loads_ = body_->point_forces();
   fem::StaticNewtonOptions o;
@@ -94,7 +114,6 @@ void ContactStaticSolver::BwdInit() {
 
 void ContactStaticSolver::Reset() {
   set_ = Set{};
-  owner_.clear();
   for (LagrangianContactResponse* r : responses) r->ResetPoses(0.0);
 }
 
@@ -107,33 +126,58 @@ void ContactStaticSolver::SetLoads(const Set& set) {
 
 void ContactStaticSolver::Gather(Set& set) {
   set = Set{};
-  std::vector<int> owner;
   std::vector<Contact> found;
-  inverse::ConstraintRows rows;
-  Eigen::VectorXd gaps;
-  std::vector<double> all_gaps;
+  std::vector<double> delta;
   for (std::size_t r = 0; r < responses.size(); ++r) {
-    responses[r]->Detect(sim_.x, found, rows, gaps);
-    for (std::size_t i = 0; i < found.size(); ++i) {
-      set.contacts.push_back(found[i]);
-      set.rows.rows.push_back(rows.rows[i]);
-      all_gaps.push_back(gaps[static_cast<Eigen::Index>(i)]);
-      owner.push_back(static_cast<int>(r));
+    responses[r]->Detect(sim_.x, found);
+    for (const Contact& c : found) {
+      set.contacts.push_back(c);
+      set.owner.push_back(static_cast<int>(r));
+      set.mu.push_back(responses[r]->friction());
+      AppendRows(c, per_, set.rows);
+      delta.push_back(c.distance);
+      if (per_ == 3) {
+        // The object point's motion since the step's start, less the rigid point's.
+        const Vec3 moved_rigid = responses[r]->RigidDisplacement(c);
+        Vec3 moved = Vec3::Zero();
+        for (int a = 0; a < 3; ++a)
+          moved += c.weights[a] * (sim_.x.segment<3>(3 * c.nodes[a]) -
+                                   x_start_.segment<3>(3 * c.nodes[a]));
+        const std::array<Vec3, 3> directions = Directions(c);
+        for (int d = 1; d < 3; ++d) delta.push_back(directions[d].dot(moved - moved_rigid));
+      }
     }
   }
-  set.gaps = Eigen::Map<const Eigen::VectorXd>(all_gaps.data(), Eigen::Index(all_gaps.size()));
-  set.lambda = Eigen::VectorXd::Zero(set.gaps.size());
-  // Warm start: the force of the same contact (response, rigid model, object nodes) last round.
+  set.delta = Eigen::Map<const Eigen::VectorXd>(delta.data(), Eigen::Index(delta.size()));
+  set.lambda = Eigen::VectorXd::Zero(set.delta.size());
+  // Warm start from the same contact (response, rigid model, object nodes) last round: its
+  // normal force, and its friction force projected on the new tangents.
   using Key = std::tuple<int, int, std::array<int, 3>>;
-  std::map<Key, double> last;
-  for (std::size_t i = 0; i < set_.contacts.size(); ++i)
-    last[{owner_[i], set_.contacts[i].rigid, set_.contacts[i].nodes}] =
-        set_.lambda[static_cast<Eigen::Index>(i)];
-  for (std::size_t i = 0; i < set.contacts.size(); ++i) {
-    const auto it = last.find({owner[i], set.contacts[i].rigid, set.contacts[i].nodes});
-    if (it != last.end()) set.lambda[static_cast<Eigen::Index>(i)] = it->second;
+  std::map<Key, std::pair<double, Vec3>> last;
+  for (std::size_t i = 0; i < set_.contacts.size(); ++i) {
+    const double* lambda = set_.lambda.data() + per_ * Eigen::Index(i);
+    last[{set_.owner[i], set_.contacts[i].rigid, set_.contacts[i].nodes}] = {
+        lambda[0], ForceOf(set_.contacts[i], per_, lambda) - lambda[0] * set_.contacts[i].normal};
   }
-  owner_.swap(owner);
+  for (std::size_t i = 0; i < set.contacts.size(); ++i) {
+    const auto it = last.find({set.owner[i], set.contacts[i].rigid, set.contacts[i].nodes});
+    if (it == last.end()) continue;
+    const std::array<Vec3, 3> directions = Directions(set.contacts[i]);
+    set.lambda[per_ * Eigen::Index(i)] = it->second.first;
+    for (int d = 1; d < per_; ++d)
+      set.lambda[per_ * Eigen::Index(i) + d] = directions[d].dot(it->second.second);
+  }
+}
+
+double ContactStaticSolver::Residual(const Set& set) const {
+  if (per_ == 3) {
+    const Eigen::Map<const Eigen::VectorXd> mu(set.mu.data(), Eigen::Index(set.mu.size()));
+    return inverse::CoulombResidual(set.lambda, set.delta, mu);
+  }
+  const double inf = std::numeric_limits<double>::infinity();
+  return inverse::ComplementarityResidual(set.lambda, set.delta,
+                                          Eigen::VectorXd::Zero(set.delta.size()),
+                                          Eigen::VectorXd::Constant(set.delta.size(), inf));
 }
 
 void ContactStaticSolver::Solve(const core::StepContext& context) {
@@ -141,7 +185,13 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
   if (serialLibraries()) serial.emplace();
   for (LagrangianContactResponse* r : responses) r->SetPoses(context.time + context.dt);
   CopyStateIn();
+  x_start_ = sim_.x;
   const double inf = std::numeric_limits<double>::infinity();
+  auto normal_sum = [&](const Set& set) {
+    double sum = 0;
+    for (Eigen::Index i = 0; i < set.lambda.size(); i += per_) sum += set.lambda[i];
+    return sum;
+  };
   std::string result = "max_iterations";
   int round = 0;
   double res = 0;
@@ -155,48 +205,57 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
     }
     // A force on a contact that is no longer detected (it moved past the proximity) leaves
     // the equilibrium inconsistent: not converged, whatever the new set says.
-    const double applied = set_.lambda.size() > 0 ? set_.lambda.sum() : 0.0;
+    const double applied = normal_sum(set_);
     Set found;
     Gather(found);  // warm-started from set_, the last round's
-    const Eigen::VectorXd lo = Eigen::VectorXd::Zero(found.gaps.size());
-    const Eigen::VectorXd hi = Eigen::VectorXd::Constant(found.gaps.size(), inf);
-    res = inverse::ComplementarityResidual(found.lambda, found.gaps, lo, hi);
-    const double kept = found.lambda.size() > 0 ? found.lambda.sum() : 0.0;
-    const bool lost = kept < applied * (1 - 1e-12);
+    res = Residual(found);
+    const bool lost = normal_sum(found) < applied * (1 - 1e-12);
     set_ = std::move(found);
     if (res <= gapTolerance.value() && !lost) {
       result = "converged";
       break;
     }
-    // The LCP over the rows that touch (g < 0) or push (lambda > 0): W is formed for those
-    // only; a row left out that the solve makes penetrate is caught by the test above and
-    // joins at the next round.
-    std::vector<int> pick;
-    for (Eigen::Index i = 0; i < set_.gaps.size(); ++i)
-      if (set_.gaps[i] < 0 || set_.lambda[i] > 0) pick.push_back(static_cast<int>(i));
+    // The problem over the contacts that touch (g < 0) or push (lambda_n > 0): W is formed for
+    // their rows only; a contact left out that the solve makes penetrate is caught by the test
+    // above and joins at the next round.
+    std::vector<int> pick;  // contacts
+    for (std::size_t c = 0; c < set_.contacts.size(); ++c) {
+      const Eigen::Index i = per_ * Eigen::Index(c);
+      if (set_.delta[i] < 0 || set_.lambda[i] > 0) pick.push_back(static_cast<int>(c));
+    }
     if (pick.empty()) continue;  // nothing touches: the next Newton is free
+    const Eigen::Index n = per_ * Eigen::Index(pick.size());
     inverse::ConstraintRows rows;
-    Eigen::VectorXd lambda(static_cast<Eigen::Index>(pick.size())), gaps(lambda.size());
+    Eigen::VectorXd lambda(n), delta(n), mu(Eigen::Index(pick.size()));
     for (std::size_t k = 0; k < pick.size(); ++k) {
-      rows.rows.push_back(set_.rows.rows[pick[k]]);
-      lambda[static_cast<Eigen::Index>(k)] = set_.lambda[pick[k]];
-      gaps[static_cast<Eigen::Index>(k)] = set_.gaps[pick[k]];
+      mu[Eigen::Index(k)] = set_.mu[static_cast<std::size_t>(pick[k])];
+      for (int d = 0; d < per_; ++d) {
+        const Eigen::Index from = per_ * Eigen::Index(pick[k]) + d, to = per_ * Eigen::Index(k) + d;
+        rows.rows.push_back(set_.rows.rows[static_cast<std::size_t>(from)]);
+        lambda[to] = set_.lambda[from];
+        delta[to] = set_.delta[from];
+      }
     }
     SetLoads(set_);
     if (!linearization_->Update(sim_.x, rows, inverse::ConstraintRows{}, lambda, &blocks_)) {
       result = "factorization_failed";
       break;
     }
-    const Eigen::VectorXd gap_free = gaps - blocks_.actuator_now + blocks_.actuator_free;
+    const Eigen::VectorXd delta_free = delta - blocks_.actuator_now + blocks_.actuator_free;
     inverse::PgsOptions pgs;
     pgs.max_iterations = pgsIterations.value();
     pgs.tolerance = 1e-13;
-    const Eigen::VectorXd zero = Eigen::VectorXd::Zero(lambda.size());
-    const Eigen::VectorXd none = Eigen::VectorXd::Constant(lambda.size(), inf);
-    lambda = inverse::SolveContactPgs(blocks_.w_aa, gap_free, zero, none, lambda, pgs).lambda;
+    if (per_ == 3) {
+      lambda = inverse::SolveCoulombPgs(blocks_.w_aa, delta_free, mu, lambda, pgs).lambda;
+    } else {
+      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
+      const Eigen::VectorXd none = Eigen::VectorXd::Constant(n, inf);
+      lambda = inverse::SolveContactPgs(blocks_.w_aa, delta_free, zero, none, lambda, pgs).lambda;
+    }
     set_.lambda.setZero();
     for (std::size_t k = 0; k < pick.size(); ++k)
-      set_.lambda[pick[k]] = lambda[static_cast<Eigen::Index>(k)];
+      for (int d = 0; d < per_; ++d)
+        set_.lambda[per_ * Eigen::Index(pick[k]) + d] = lambda[per_ * Eigen::Index(k) + d];
   }
   sim_.v.setZero();
   CopyStateOut();
@@ -204,7 +263,7 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
   iterations.set(std::min(round + 1, maxIterations.value()));
   residual.set(res);
   int active = 0;
-  for (Eigen::Index i = 0; i < set_.lambda.size(); ++i)
+  for (Eigen::Index i = 0; i < set_.lambda.size(); i += per_)
     if (set_.lambda[i] > 0) ++active;
   activeContacts.set(active);
   for (std::size_t r = 0; r < responses.size(); ++r) {
@@ -213,12 +272,12 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
     std::vector<bool> pushing;
     std::vector<double> gaps;
     for (std::size_t i = 0; i < set_.contacts.size(); ++i) {
-      if (owner_[i] != static_cast<int>(r)) continue;
-      const double lambda = set_.lambda[static_cast<Eigen::Index>(i)];
+      if (set_.owner[i] != static_cast<int>(r)) continue;
+      const double* lambda = set_.lambda.data() + per_ * Eigen::Index(i);
       mine.push_back(set_.contacts[i]);
-      force.push_back(lambda * set_.contacts[i].normal);
-      pushing.push_back(lambda > 0);
-      gaps.push_back(set_.gaps[static_cast<Eigen::Index>(i)]);
+      force.push_back(ForceOf(set_.contacts[i], per_, lambda));
+      pushing.push_back(lambda[0] > 0);
+      gaps.push_back(set_.delta[per_ * Eigen::Index(i)]);
     }
     responses[r]->Report(mine, force, pushing,
                          Eigen::Map<const Eigen::VectorXd>(gaps.data(), Eigen::Index(gaps.size())),
@@ -230,16 +289,6 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
 
 // ---------------------------------------------------------------------------- dynamic solver
 
-namespace {
-
-/// Two unit tangents completing the normal n to a right-handed frame (t1, t2, n).
-std::pair<Vec3, Vec3> Tangents(const Vec3& n) {
-  const Vec3 seed = std::abs(n.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-  const Vec3 t1 = n.cross(seed).normalized();
-  return {t1, n.cross(t1)};
-}
-
-}  // namespace
 
 void ContactEulerSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
@@ -288,19 +337,11 @@ void ContactEulerSolver::Solve(const core::StepContext& context) {
   Eigen::VectorXd rigid_slip(3 * m), lambda0 = Eigen::VectorXd::Zero(3 * m);
   for (Eigen::Index c = 0; c < m; ++c) {
     const Contact& k = contacts[static_cast<std::size_t>(c)];
-    const auto [t1, t2] = Tangents(k.normal);
     const Vec3 moved = responses[static_cast<std::size_t>(owner[c])]->RigidDisplacement(k);
-    const Vec3 directions[3] = {k.normal, t1, t2};
+    const std::array<Vec3, 3> directions = Directions(k);
     const auto it = last_force_.find({owner[c], k.rigid, k.nodes});
+    AppendRows(k, 3, rows);
     for (int d = 0; d < 3; ++d) {
-      inverse::ConstraintRow row;
-      for (int a = 0; a < 3; ++a) {
-        if (k.weights[a] == 0) continue;
-        row.nodes.push_back(k.nodes[a]);
-        row.weights.push_back(k.weights[a]);
-      }
-      row.direction = directions[d];
-      rows.rows.push_back(std::move(row));
       rigid_slip[3 * c + d] = d == 0 ? 0.0 : directions[d].dot(moved);
       if (it != last_force_.end()) lambda0[3 * c + d] = directions[d].dot(it->second);
     }
@@ -336,9 +377,8 @@ void ContactEulerSolver::Solve(const core::StepContext& context) {
   std::vector<std::vector<double>> gaps(responses.size());
   for (Eigen::Index c = 0; c < m; ++c) {
     const Contact& k = contacts[static_cast<std::size_t>(c)];
-    const auto [t1, t2] = Tangents(k.normal);
     const Eigen::Vector3d l = solved.lambda.segment<3>(3 * c);
-    const Vec3 f = l[0] * k.normal + l[1] * t1 + l[2] * t2;
+    const Vec3 f = ForceOf(k, 3, l.data());
     const auto r = static_cast<std::size_t>(owner[c]);
     mine[r].push_back(k);
     force[r].push_back(f);
@@ -364,8 +404,9 @@ PLIANT_REGISTER_COMPONENT(LagrangianContactResponse, "Contact",
                           "Contacts between rigid models and a FEM body as unilateral Lagrange "
                           "rows (solved by ContactStaticSolver)");
 PLIANT_REGISTER_COMPONENT(ContactStaticSolver, "Solver",
-                          "Quasi-static Newton with frictionless Lagrangian contacts: detection, "
-                          "compliance W = H K^-1 H^T, projected Gauss-Seidel, to a fixed point");
+                          "Quasi-static Newton with Lagrangian contacts (Coulomb friction as an "
+                          "option): detection, compliance W = H K^-1 H^T, Gauss-Seidel, to a "
+                          "fixed point");
 PLIANT_REGISTER_COMPONENT(ContactEulerSolver, "Solver",
                           "Implicit Euler with Lagrangian contacts and Coulomb friction: free "
                           "motion, detection, W = h^2 H A^-1 H^T, non-smooth Gauss-Seidel");

@@ -1,4 +1,4 @@
-// Implicit Euler with Lagrangian contacts and Coulomb friction: an elastic block on an inclined
+// Lagrangian contacts with Coulomb friction. Implicit Euler: an elastic block on an inclined
 // support sticks below the friction angle atan(mu), and above it slides with the acceleration
 // of a rigid block, g (sin theta - mu cos theta); without friction it slides at g sin theta.
 // The incline is the gravity turned by theta about y over a level support.
@@ -132,30 +132,99 @@ TEST(CoulombFriction, WithoutFrictionTheBlockSlidesAtGSinTheta) {
   EXPECT_NEAR(s.contact_force.x(), 0.0, 1e-12);
 }
 
-TEST(CoulombFriction, TheQuasiStaticSolverRefusesFrictionWithTheFileAndLine) {
-  const char* xml = R"(<?xml version="1.0"?>
-<Node name="root" dt="1" gravity="0 0 -9.81">
+// Quasi-static: a block (20 x 20 x 10 mm, base fixed) under a rigid plate that moves down by d
+// and sideways by s each step, from touching. With s / d small the top sticks to the plate
+// (its nodes move sideways with it); with s / d large the plate slides on it, the friction at
+// mu times the normal force; without friction there is no tangential force at all.
+const char* kPlate = R"(<?xml version="1.0"?>
+<Node name="root" dt="1" gravity="0 0 0">
   <RequiredPlugin name="fem"/>
   <RequiredPlugin name="contact"/>
-  <RegularGridTopology name="grid" n="2 2 2" min="0 0 0" max="0.01 0.01 0.01"/>
-  <MechanicalObject name="dof"/>
-  <TetrahedronFEMForceField name="elastic" youngModulus="1e5" poissonRatio="0.3"/>
-  <UniformMass name="mass" totalMass="0.001"/>
-  <BoxModel name="support" halfExtents="0.1 0.1 0.01" translation="0 0 -0.01"/>
-  <LagrangianContactResponse name="table" topology="@grid" models="@support"
-                             friction="0.4"/>
-  <ContactStaticSolver topology="@grid" state="@dof" forceField="@elastic" mass="@mass"
-                       responses="@table"/>
+  <RegularGridTopology name="grid" n="5 5 3" min="-0.01 -0.01 0" max="0.01 0.01 0.01"/>
+  <Node name="block">
+    <MechanicalObject name="dof"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="1e5" poissonRatio="0.3" method="polar"/>
+    <UniformMass name="mass" totalMass="0.004"/>
+    <BoxROI name="base" position="@../grid.position" box="-1 -1 -1e-6 1 1 1e-6"/>
+    <FixedConstraint name="fixed" indices="@base.indices"/>
+    <BoxModel name="plate" halfExtents="0.03 0.03 0.005" translation="0 0 0.015"
+              velocity="SIDE 0 -0.0002"/>
+    <LagrangianContactResponse name="contact" topology="@../grid" models="@plate" friction="MU"/>
+    <ContactStaticSolver name="newton" topology="@../grid" state="@dof" forceField="@fem"
+                         mass="@mass" constraints="@fixed" responses="@contact"/>
+  </Node>
 </Node>
 )";
-  try {
-    auto scene = core::Scene::LoadString(xml, "static_friction.xml");
-    scene->Init();
-    FAIL() << "accepted";
-  } catch (const core::InputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("static_friction.xml:10"), std::string::npos) << what;
-    EXPECT_NE(what.find("ContactEulerSolver"), std::string::npos) << what;
+
+struct Pressed {
+  Vec3 force = Vec3::Zero();  // on the block
+  double top_shift = 0;       // mean x displacement of the top nodes (m)
+  int active = 0;
+};
+
+Pressed Press(double side, double mu, int steps) {
+  auto scene = core::Scene::LoadString(
+      Replace(Replace(kPlate, "SIDE", std::to_string(side)), "MU", std::to_string(mu)),
+      "plate.xml");
+  scene->Init();
+  auto* newton = scene->Find<ContactStaticSolver>("block/newton");
+  auto* contact = scene->Find<LagrangianContactResponse>("block/contact");
+  auto* dof = scene->Find<fem::MechanicalObject>("block/dof");
+  EXPECT_NE(newton, nullptr);
+  if (newton == nullptr) return {};
+  const std::vector<Vec3> rest = dof->position.value();
+  for (int i = 1; i <= steps; ++i) {
+    scene->Step();
+    EXPECT_EQ(newton->status.value(), "converged") << "step " << i;
+  }
+  Pressed out;
+  out.force = contact->contactForce.value();
+  out.active = newton->activeContacts.value();
+  int top = 0;
+  for (std::size_t i = 0; i < rest.size(); ++i) {
+    if (rest[i].z() < 0.01 - 1e-9) continue;
+    out.top_shift += dof->position.value()[i].x() - rest[i].x();
+    ++top;
+  }
+  out.top_shift /= top;
+  return out;
+}
+
+TEST(CoulombFriction, QuasiStaticallyTheTopSticksToAPlateOrTheFrictionIsMuTimesTheNormalForce) {
+  const int steps = 3;
+  // The plate pushes the block down (-z) and drags it along +x.
+  // Sticks: the top follows the plate sideways (to 1 %: the edges slip a little), the friction
+  // is inside the cone.
+  {
+    const double s = 0.00002;
+    const Pressed p = Press(s, 0.5, steps);
+    const double normal = -p.force.z();
+    EXPECT_EQ(p.active, 25);
+    EXPECT_GT(normal, 0);
+    EXPECT_NEAR(p.top_shift, s * steps, 1e-2 * s * steps);
+    EXPECT_GT(p.force.x(), 0.0);
+    EXPECT_LT(p.force.x(), 0.2 * 0.5 * normal);
+    std::cout << "sticking: friction / normal " << p.force.x() / normal << "\n";
+  }
+  // Slides: every contact on the cone, so the friction is mu times the normal force but for the
+  // part of each contact's slip that is not along x (the top spreads under the load), and the
+  // top lags far behind the plate.
+  {
+    const double s = 0.001;
+    const Pressed p = Press(s, 0.5, steps);
+    const double normal = -p.force.z();
+    const double friction = std::hypot(p.force.x(), p.force.y());
+    EXPECT_LE(friction, 0.5 * normal * (1 + 1e-9));
+    EXPECT_GT(friction, 0.99 * 0.5 * normal);
+    EXPECT_LT(p.top_shift, 0.5 * s * steps);
+    std::cout << "sliding: friction / normal " << friction / normal << ", top moved "
+              << p.top_shift << " m of " << s * steps << "\n";
+  }
+  // Frictionless: no tangential force, whatever the plate does.
+  {
+    const Pressed p = Press(0.001, 0.0, steps);
+    EXPECT_LT(std::hypot(p.force.x(), p.force.y()), 1e-12);
+    EXPECT_LT(p.force.z(), 0);
   }
 }
 

@@ -5,6 +5,9 @@
 //   every detected contact c (within `proximity`) is a unilateral row: its signed distance
 //   g_c(x) >= 0, its force lambda_c >= 0 along the contact normal, g_c lambda_c = 0.
 //
+// With friction (a response's `friction` mu > 0) every contact also has two tangent rows: the
+// slip of the object point since the step's start relative to the rigid point's motion, under
+// Coulomb's law (inverse::SolveCoulombPgs), the friction of quasi-static steps.
 // Each step of ContactStaticSolver iterates, with a cap and a status:
 //   1. Newton equilibrium under the body's loads and the contact forces H^T lambda (dead loads);
 //   2. detection at the equilibrium: the contact set and the nonlinear gaps g(x); stop when
@@ -14,7 +17,7 @@
 //      one CHOLMOD factorisation, one solve per row), g(lambda) ~ g_free + W lambda;
 //   4. solve the LCP by projected Gauss-Seidel, warm-started from the forces of the same
 //      contacts in the last round; back to 1.
-// Frictionless. A contact is identified across rounds by its rigid model and object nodes.
+// A contact is identified across rounds by its rigid model and object nodes.
 //
 //   <LagrangianContactResponse name="contact" topology="@../mesh" models="@ball"/>
 //   <ContactStaticSolver topology="@../mesh" state="@dof" forceField="@fem" mass="@mass"
@@ -49,7 +52,7 @@ class LagrangianContactResponse final : public core::Component {
                .min = 0.0, .min_open = true);
   PLIANT_FIELD(int, group, -1, "", "Collision group of the body (see the models' group)");
   PLIANT_FIELD(double, friction, 0.0, "",
-               "Coulomb friction coefficient mu (ContactEulerSolver; 0: frictionless)",
+               "Coulomb friction coefficient mu (0: frictionless)",
                .min = 0.0);
   PLIANT_FIELD(Vec3, contactForce, Vec3::Zero(), "N", "Output: total contact force on the body",
                .kind = core::FieldKind::kOutput);
@@ -71,10 +74,7 @@ class LagrangianContactResponse final : public core::Component {
   void Attach(int num_nodes, const Eigen::VectorXd& x_rest);
   void SetPoses(double time);
   void ResetPoses(double time);
-  /// The contacts at x, their rows (object point along the normal) and gaps g(x) (m).
-  void Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts,
-              inverse::ConstraintRows& rows, Eigen::VectorXd& gaps);
-  /// The contacts at x only.
+  /// The contacts at x (their signed distances are the gaps g(x), m).
   void Detect(const Eigen::VectorXd& x, std::vector<Contact>& contacts);
   /// See internal::BodyCollision::RigidDisplacement.
   Vec3 RigidDisplacement(const Contact& contact) const;
@@ -117,19 +117,25 @@ class ContactStaticSolver final : public fem::SoftBodySolverComponent {
   void Solve(const core::StepContext& context) override;
 
  private:
+  /// The contacts of one round: `per` rows each (the normal; with friction two tangents too),
+  /// their nonlinear values delta (gap, then slips since the step's start, m) and forces.
   struct Set {
     std::vector<Contact> contacts;
+    std::vector<int> owner;  // response of each contact
+    std::vector<double> mu;  // friction of each contact
     inverse::ConstraintRows rows;
-    Eigen::VectorXd gaps, lambda;
+    Eigen::VectorXd delta, lambda;
   };
   void Gather(Set& set);
   void SetLoads(const Set& set);
+  double Residual(const Set& set) const;
+  int per_ = 1;  // rows per contact: 1 frictionless, 3 with friction
   std::vector<fem::PointForce> base_loads_;
   std::unique_ptr<fem::StaticNewtonSolver> newton_;
   std::unique_ptr<inverse::QuasiStaticLinearization> linearization_;
   inverse::ComplianceBlocks blocks_;
   Set set_;
-  std::vector<int> owner_;  // response of each row
+  Eigen::VectorXd x_start_;  // positions where the step started (slips are measured from it)
 };
 
 /// Implicit Euler with Lagrangian contacts and Coulomb friction, one linearisation per step
