@@ -53,6 +53,69 @@ Vec3 ForceOf(const Contact& c, int per, const double* lambda) {
   return f;
 }
 
+using internal::Gathered;
+
+/// The contacts of every response at x.
+Gathered GatherContacts(const std::vector<LagrangianContactResponse*>& responses,
+                        const Eigen::VectorXd& x) {
+  Gathered g;
+  std::vector<Contact> found;
+  for (std::size_t r = 0; r < responses.size(); ++r) {
+    responses[r]->Detect(x, found);
+    for (const Contact& c : found) {
+      g.contacts.push_back(c);
+      g.owner.push_back(static_cast<int>(r));
+      g.mu.push_back(responses[r]->friction());
+    }
+  }
+  return g;
+}
+
+/// The contact problem of `per` rows per contact: the unilateral LCP (per = 1) or Coulomb's.
+inverse::PgsResult SolveRows(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
+                             const std::vector<double>& mu, int per,
+                             const Eigen::VectorXd& lambda0, const inverse::PgsOptions& pgs) {
+  if (per == 3) {
+    const Eigen::Map<const Eigen::VectorXd> m(mu.data(), Eigen::Index(mu.size()));
+    return inverse::SolveCoulombPgs(w, delta_free, m, lambda0, pgs);
+  }
+  const Eigen::Index n = delta_free.size();
+  return inverse::SolveContactPgs(w, delta_free, Eigen::VectorXd::Zero(n),
+                                  Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity()),
+                                  lambda0, pgs);
+}
+
+/// Each response's outputs from its contacts: forces from the `per` multipliers of each
+/// contact, gaps from their normal rows.
+void ReportByResponse(const std::vector<LagrangianContactResponse*>& responses,
+                      const Gathered& g, int per, const Eigen::VectorXd& lambda,
+                      const Eigen::VectorXd& delta, double time) {
+  for (std::size_t r = 0; r < responses.size(); ++r) {
+    std::vector<Contact> mine;
+    std::vector<Vec3> force;
+    std::vector<bool> pushing;
+    std::vector<double> gaps;
+    for (std::size_t i = 0; i < g.contacts.size(); ++i) {
+      if (g.owner[i] != static_cast<int>(r)) continue;
+      const double* l = lambda.data() + per * Eigen::Index(i);
+      mine.push_back(g.contacts[i]);
+      force.push_back(ForceOf(g.contacts[i], per, l));
+      pushing.push_back(l[0] > 0);
+      gaps.push_back(delta[per * Eigen::Index(i)]);
+    }
+    responses[r]->Report(mine, force, pushing,
+                         Eigen::Map<const Eigen::VectorXd>(gaps.data(), Eigen::Index(gaps.size())),
+                         time);
+  }
+}
+
+/// Rows per contact: three (normal and two tangents) if any response has friction, else one.
+int RowsPerContact(const std::vector<LagrangianContactResponse*>& responses) {
+  for (const LagrangianContactResponse* r : responses)
+    if (r->friction() > 0) return 3;
+  return 1;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------- response
@@ -98,11 +161,8 @@ void LagrangianContactResponse::Report(const std::vector<Contact>& found,
 void ContactStaticSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
   const Eigen::VectorXd rest = body_->RestState().x;
-  per_ = 1;
-  for (LagrangianContactResponse* r : responses) {
-    r->Attach(body_->num_nodes(), rest);
-    if (r->friction() > 0) per_ = 3;
-  }
+  for (LagrangianContactResponse* r : responses) r->Attach(body_->num_nodes(), rest);
+  per_ = RowsPerContact(responses.get());
   base_loads_ = body_->point_forces();
   fem::StaticNewtonOptions o;
   o.force_tolerance = 1e-10;
@@ -126,26 +186,21 @@ void ContactStaticSolver::SetLoads(const Set& set) {
 
 void ContactStaticSolver::Gather(Set& set) {
   set = Set{};
-  std::vector<Contact> found;
+  set.found = GatherContacts(responses.get(), sim_.x);
   std::vector<double> delta;
-  for (std::size_t r = 0; r < responses.size(); ++r) {
-    responses[r]->Detect(sim_.x, found);
-    for (const Contact& c : found) {
-      set.contacts.push_back(c);
-      set.owner.push_back(static_cast<int>(r));
-      set.mu.push_back(responses[r]->friction());
-      AppendRows(c, per_, set.rows);
-      delta.push_back(c.distance);
-      if (per_ == 3) {
-        // The object point's motion since the step's start, less the rigid point's.
-        const Vec3 moved_rigid = responses[r]->RigidDisplacement(c);
-        Vec3 moved = Vec3::Zero();
-        for (int a = 0; a < 3; ++a)
-          moved += c.weights[a] * (sim_.x.segment<3>(3 * c.nodes[a]) -
-                                   x_start_.segment<3>(3 * c.nodes[a]));
-        const std::array<Vec3, 3> directions = Directions(c);
-        for (int d = 1; d < 3; ++d) delta.push_back(directions[d].dot(moved - moved_rigid));
-      }
+  for (std::size_t i = 0; i < set.found.contacts.size(); ++i) {
+    const Contact& c = set.found.contacts[i];
+    AppendRows(c, per_, set.rows);
+    delta.push_back(c.distance);
+    if (per_ == 3) {
+      // The object point's motion since the step's start, less the rigid point's.
+      const Vec3 moved_rigid = responses[set.found.owner[i]]->RigidDisplacement(c);
+      Vec3 moved = Vec3::Zero();
+      for (int a = 0; a < 3; ++a)
+        moved += c.weights[a] *
+                 (sim_.x.segment<3>(3 * c.nodes[a]) - x_start_.segment<3>(3 * c.nodes[a]));
+      const std::array<Vec3, 3> directions = Directions(c);
+      for (int d = 1; d < 3; ++d) delta.push_back(directions[d].dot(moved - moved_rigid));
     }
   }
   set.delta = Eigen::Map<const Eigen::VectorXd>(delta.data(), Eigen::Index(delta.size()));
@@ -154,15 +209,17 @@ void ContactStaticSolver::Gather(Set& set) {
   // normal force, and its friction force projected on the new tangents.
   using Key = std::tuple<int, int, std::array<int, 3>>;
   std::map<Key, std::pair<double, Vec3>> last;
-  for (std::size_t i = 0; i < set_.contacts.size(); ++i) {
+  for (std::size_t i = 0; i < set_.found.contacts.size(); ++i) {
+    const Contact& c = set_.found.contacts[i];
     const double* lambda = set_.lambda.data() + per_ * Eigen::Index(i);
-    last[{set_.owner[i], set_.contacts[i].rigid, set_.contacts[i].nodes}] = {
-        lambda[0], ForceOf(set_.contacts[i], per_, lambda) - lambda[0] * set_.contacts[i].normal};
+    last[{set_.found.owner[i], c.rigid, c.nodes}] = {
+        lambda[0], ForceOf(c, per_, lambda) - lambda[0] * c.normal};
   }
-  for (std::size_t i = 0; i < set.contacts.size(); ++i) {
-    const auto it = last.find({set.owner[i], set.contacts[i].rigid, set.contacts[i].nodes});
+  for (std::size_t i = 0; i < set.found.contacts.size(); ++i) {
+    const Contact& c = set.found.contacts[i];
+    const auto it = last.find({set.found.owner[i], c.rigid, c.nodes});
     if (it == last.end()) continue;
-    const std::array<Vec3, 3> directions = Directions(set.contacts[i]);
+    const std::array<Vec3, 3> directions = Directions(c);
     set.lambda[per_ * Eigen::Index(i)] = it->second.first;
     for (int d = 1; d < per_; ++d)
       set.lambda[per_ * Eigen::Index(i) + d] = directions[d].dot(it->second.second);
@@ -171,7 +228,8 @@ void ContactStaticSolver::Gather(Set& set) {
 
 double ContactStaticSolver::Residual(const Set& set) const {
   if (per_ == 3) {
-    const Eigen::Map<const Eigen::VectorXd> mu(set.mu.data(), Eigen::Index(set.mu.size()));
+    const Eigen::Map<const Eigen::VectorXd> mu(set.found.mu.data(),
+                                               Eigen::Index(set.found.mu.size()));
     return inverse::CoulombResidual(set.lambda, set.delta, mu);
   }
   const double inf = std::numeric_limits<double>::infinity();
@@ -186,7 +244,6 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
   for (LagrangianContactResponse* r : responses) r->SetPoses(context.time + context.dt);
   CopyStateIn();
   x_start_ = sim_.x;
-  const double inf = std::numeric_limits<double>::infinity();
   auto normal_sum = [&](const Set& set) {
     double sum = 0;
     for (Eigen::Index i = 0; i < set.lambda.size(); i += per_) sum += set.lambda[i];
@@ -219,16 +276,17 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
     // their rows only; a contact left out that the solve makes penetrate is caught by the test
     // above and joins at the next round.
     std::vector<int> pick;  // contacts
-    for (std::size_t c = 0; c < set_.contacts.size(); ++c) {
+    for (std::size_t c = 0; c < set_.found.contacts.size(); ++c) {
       const Eigen::Index i = per_ * Eigen::Index(c);
       if (set_.delta[i] < 0 || set_.lambda[i] > 0) pick.push_back(static_cast<int>(c));
     }
     if (pick.empty()) continue;  // nothing touches: the next Newton is free
     const Eigen::Index n = per_ * Eigen::Index(pick.size());
     inverse::ConstraintRows rows;
-    Eigen::VectorXd lambda(n), delta(n), mu(Eigen::Index(pick.size()));
+    Eigen::VectorXd lambda(n), delta(n);
+    std::vector<double> mu(pick.size());
     for (std::size_t k = 0; k < pick.size(); ++k) {
-      mu[Eigen::Index(k)] = set_.mu[static_cast<std::size_t>(pick[k])];
+      mu[k] = set_.found.mu[static_cast<std::size_t>(pick[k])];
       for (int d = 0; d < per_; ++d) {
         const Eigen::Index from = per_ * Eigen::Index(pick[k]) + d, to = per_ * Eigen::Index(k) + d;
         rows.rows.push_back(set_.rows.rows[static_cast<std::size_t>(from)]);
@@ -245,13 +303,7 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
     inverse::PgsOptions pgs;
     pgs.max_iterations = pgsIterations.value();
     pgs.tolerance = 1e-13;
-    if (per_ == 3) {
-      lambda = inverse::SolveCoulombPgs(blocks_.w_aa, delta_free, mu, lambda, pgs).lambda;
-    } else {
-      const Eigen::VectorXd zero = Eigen::VectorXd::Zero(n);
-      const Eigen::VectorXd none = Eigen::VectorXd::Constant(n, inf);
-      lambda = inverse::SolveContactPgs(blocks_.w_aa, delta_free, zero, none, lambda, pgs).lambda;
-    }
+    lambda = SolveRows(blocks_.w_aa, delta_free, mu, per_, lambda, pgs).lambda;
     set_.lambda.setZero();
     for (std::size_t k = 0; k < pick.size(); ++k)
       for (int d = 0; d < per_; ++d)
@@ -266,34 +318,19 @@ void ContactStaticSolver::Solve(const core::StepContext& context) {
   for (Eigen::Index i = 0; i < set_.lambda.size(); i += per_)
     if (set_.lambda[i] > 0) ++active;
   activeContacts.set(active);
-  for (std::size_t r = 0; r < responses.size(); ++r) {
-    std::vector<Contact> mine;
-    std::vector<Vec3> force;
-    std::vector<bool> pushing;
-    std::vector<double> gaps;
-    for (std::size_t i = 0; i < set_.contacts.size(); ++i) {
-      if (set_.owner[i] != static_cast<int>(r)) continue;
-      const double* lambda = set_.lambda.data() + per_ * Eigen::Index(i);
-      mine.push_back(set_.contacts[i]);
-      force.push_back(ForceOf(set_.contacts[i], per_, lambda));
-      pushing.push_back(lambda[0] > 0);
-      gaps.push_back(set_.delta[per_ * Eigen::Index(i)]);
-    }
-    responses[r]->Report(mine, force, pushing,
-                         Eigen::Map<const Eigen::VectorXd>(gaps.data(), Eigen::Index(gaps.size())),
-                         context.time + context.dt);
-  }
+  ReportByResponse(responses.get(), set_.found, per_, set_.lambda, set_.delta,
+                   context.time + context.dt);
   if (result == "newton_failed" || result == "factorization_failed")
     SetInvalid("contact solve: " + result);
 }
 
 // ---------------------------------------------------------------------------- dynamic solver
 
-
 void ContactEulerSolver::BwdInit() {
   fem::SoftBodySolverComponent::BwdInit();
   const Eigen::VectorXd rest = body_->RestState().x;
   for (LagrangianContactResponse* r : responses) r->Attach(body_->num_nodes(), rest);
+  per_ = RowsPerContact(responses.get());
   Reset();
 }
 
@@ -319,50 +356,35 @@ void ContactEulerSolver::Solve(const core::StepContext& context) {
     SetInvalid("contact solve: factorization_failed");
     return;
   }
-  const Eigen::VectorXd& x_free = linearization_->x_free();
-  // Every contact at the free motion, three rows each: the normal, then two tangents.
-  std::vector<Contact> contacts, found;
-  std::vector<int> owner;
-  std::vector<double> mu;
-  for (std::size_t r = 0; r < responses.size(); ++r) {
-    responses[r]->Detect(x_free, found);
-    for (const Contact& c : found) {
-      contacts.push_back(c);
-      owner.push_back(static_cast<int>(r));
-      mu.push_back(responses[r]->friction());
-    }
-  }
-  const auto m = static_cast<Eigen::Index>(contacts.size());
+  // Every contact at the free motion, per_ rows each: the normal, then (friction) two tangents.
+  const Gathered g = GatherContacts(responses.get(), linearization_->x_free());
+  const auto m = static_cast<Eigen::Index>(g.contacts.size());
   inverse::ConstraintRows rows;
-  Eigen::VectorXd rigid_slip(3 * m), lambda0 = Eigen::VectorXd::Zero(3 * m);
+  Eigen::VectorXd rigid_slip = Eigen::VectorXd::Zero(per_ * m);
+  Eigen::VectorXd lambda0 = Eigen::VectorXd::Zero(per_ * m);
   for (Eigen::Index c = 0; c < m; ++c) {
-    const Contact& k = contacts[static_cast<std::size_t>(c)];
-    const Vec3 moved = responses[static_cast<std::size_t>(owner[c])]->RigidDisplacement(k);
+    const Contact& k = g.contacts[static_cast<std::size_t>(c)];
     const std::array<Vec3, 3> directions = Directions(k);
-    const auto it = last_force_.find({owner[c], k.rigid, k.nodes});
-    AppendRows(k, 3, rows);
-    for (int d = 0; d < 3; ++d) {
-      rigid_slip[3 * c + d] = d == 0 ? 0.0 : directions[d].dot(moved);
-      if (it != last_force_.end()) lambda0[3 * c + d] = directions[d].dot(it->second);
+    AppendRows(k, per_, rows);
+    if (per_ == 3) {
+      const Vec3 moved = responses[static_cast<std::size_t>(g.owner[c])]->RigidDisplacement(k);
+      for (int d = 1; d < 3; ++d) rigid_slip[3 * c + d] = directions[d].dot(moved);
     }
+    const auto it = last_force_.find({g.owner[c], k.rigid, k.nodes});
+    if (it != last_force_.end())
+      for (int d = 0; d < per_; ++d) lambda0[per_ * c + d] = directions[d].dot(it->second);
   }
   inverse::ComplianceBlocks blocks;
   linearization_->Compliance(sim_, rows, inverse::ConstraintRows{}, &blocks);
   // Normal rows: the gap at the free motion; tangent rows: the object point's motion over the
   // step relative to the rigid point's.
-  Eigen::VectorXd delta_free(3 * m);
-  for (Eigen::Index c = 0; c < m; ++c) {
-    delta_free[3 * c] = contacts[static_cast<std::size_t>(c)].distance;
-    for (int d = 1; d < 3; ++d)
-      delta_free[3 * c + d] =
-          blocks.actuator_free[3 * c + d] - blocks.actuator_now[3 * c + d] - rigid_slip[3 * c + d];
-  }
-  const Eigen::VectorXd mu_v = Eigen::Map<const Eigen::VectorXd>(mu.data(), m);
+  Eigen::VectorXd delta_free = blocks.actuator_free - blocks.actuator_now - rigid_slip;
+  for (Eigen::Index c = 0; c < m; ++c)
+    delta_free[per_ * c] = g.contacts[static_cast<std::size_t>(c)].distance;
   inverse::PgsOptions pgs;
   pgs.max_iterations = pgsIterations();
   pgs.tolerance = pgsTolerance();
-  const inverse::PgsResult solved =
-      inverse::SolveCoulombPgs(blocks.w_aa, delta_free, mu_v, lambda0, pgs);
+  const inverse::PgsResult solved = SolveRows(blocks.w_aa, delta_free, g.mu, per_, lambda0, pgs);
   linearization_->Step(solved.lambda, sim_);
   CopyStateOut();
 
@@ -371,38 +393,23 @@ void ContactEulerSolver::Solve(const core::StepContext& context) {
   residual.set(solved.residual);
   last_force_.clear();
   int active = 0, sliding = 0;
-  std::vector<std::vector<Contact>> mine(responses.size());
-  std::vector<std::vector<Vec3>> force(responses.size());
-  std::vector<std::vector<bool>> pushing(responses.size());
-  std::vector<std::vector<double>> gaps(responses.size());
   for (Eigen::Index c = 0; c < m; ++c) {
-    const Contact& k = contacts[static_cast<std::size_t>(c)];
-    const Eigen::Vector3d l = solved.lambda.segment<3>(3 * c);
-    const Vec3 f = ForceOf(k, 3, l.data());
-    const auto r = static_cast<std::size_t>(owner[c]);
-    mine[r].push_back(k);
-    force[r].push_back(f);
-    pushing[r].push_back(l[0] > 0);
-    gaps[r].push_back(solved.delta[3 * c]);
-    if (l[0] > 0) {
-      ++active;
-      last_force_[{owner[c], k.rigid, k.nodes}] = f;
-      if (mu[static_cast<std::size_t>(c)] > 0 &&
-          l.tail<2>().norm() >= mu[static_cast<std::size_t>(c)] * l[0] * (1 - 1e-9))
-        ++sliding;
-    }
+    const Contact& k = g.contacts[static_cast<std::size_t>(c)];
+    const double* l = solved.lambda.data() + per_ * c;
+    if (!(l[0] > 0)) continue;
+    ++active;
+    last_force_[{g.owner[c], k.rigid, k.nodes}] = ForceOf(k, per_, l);
+    const double mu = g.mu[static_cast<std::size_t>(c)];
+    if (per_ == 3 && mu > 0 && std::hypot(l[1], l[2]) >= mu * l[0] * (1 - 1e-9)) ++sliding;
   }
   activeContacts.set(active);
   slidingContacts.set(sliding);
-  for (std::size_t r = 0; r < responses.size(); ++r)
-    responses[r]->Report(
-        mine[r], force[r], pushing[r],
-        Eigen::Map<const Eigen::VectorXd>(gaps[r].data(), Eigen::Index(gaps[r].size())), end);
+  ReportByResponse(responses.get(), g, per_, solved.lambda, solved.delta, end);
 }
 
 PLIANT_REGISTER_COMPONENT(LagrangianContactResponse, "Contact",
                           "Contacts between rigid models and a FEM body as unilateral Lagrange "
-                          "rows (solved by ContactStaticSolver)");
+                          "rows (solved by ContactStaticSolver or ContactEulerSolver)");
 PLIANT_REGISTER_COMPONENT(ContactStaticSolver, "Solver",
                           "Quasi-static Newton with Lagrangian contacts (Coulomb friction as an "
                           "option): detection, compliance W = H K^-1 H^T, Gauss-Seidel, to a "

@@ -37,6 +37,15 @@
 
 namespace pliant::contact {
 
+namespace internal {
+/// The contacts of a solver's responses at one state, with the response and friction of each.
+struct Gathered {
+  std::vector<Contact> contacts;
+  std::vector<int> owner;
+  std::vector<double> mu;
+};
+}  // namespace internal
+
 /// The contact set of a body and its rigid models as constraint rows.
 class LagrangianContactResponse final : public core::Component {
  public:
@@ -120,9 +129,7 @@ class ContactStaticSolver final : public fem::SoftBodySolverComponent {
   /// The contacts of one round: `per` rows each (the normal; with friction two tangents too),
   /// their nonlinear values delta (gap, then slips since the step's start, m) and forces.
   struct Set {
-    std::vector<Contact> contacts;
-    std::vector<int> owner;  // response of each contact
-    std::vector<double> mu;  // friction of each contact
+    internal::Gathered found;
     inverse::ConstraintRows rows;
     Eigen::VectorXd delta, lambda;
   };
@@ -187,6 +194,7 @@ class ContactEulerSolver final : public fem::SoftBodySolverComponent {
   };
   std::unique_ptr<inverse::ImplicitEulerLinearization> linearization_;
   double dt_ = 0;
+  int per_ = 1;  // rows per contact: 1 frictionless, 3 with friction
   std::map<Last, Vec3> last_force_;  // force on the object of each contact at the last step
 };
 
