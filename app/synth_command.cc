@@ -23,6 +23,7 @@ struct SynthArgs {
   std::string config;
   std::string mesh;
   std::string method;
+  std::string material;
   // Flags override the config; NaN / -1: not given.
   double young_modulus = NAN, poisson_ratio = NAN, noise = NAN, force = NAN, element_size = NAN;
   double quantisation = NAN, outliers = NAN, density = NAN, distance = NAN;
@@ -63,6 +64,13 @@ int RunSynth(const SynthArgs& a) {
       o.method = fem::ParseFemMethod(a.method);
     } catch (const core::InputError& e) {
       throw core::InputError({"--method"}, e.message());
+    }
+  }
+  if (!a.material.empty()) {
+    try {
+      o.material = fem::ParseMaterialLaw(a.material);
+    } catch (const core::InputError& e) {
+      throw core::InputError({"--material"}, e.message());
     }
   }
   if (a.seed >= 0) {
@@ -153,6 +161,8 @@ Subcommand AddSynthCommand(CLI::App& app) {
   AddNumberOption(cmd, "--element-size", args->element_size, "Cylinder mesh edge length (m)");
   cmd->add_option("--mesh", args->mesh, "Tetrahedral mesh file instead of the cylinder");
   cmd->add_option("--method", args->method, "FEM method: small, large, polar, svd");
+  cmd->add_option("--material", args->material,
+                  "Material law of the truth: corotated, stvenant_kirchhoff");
   AddNumberOption(cmd, "--element-order", args->element_order,
                   "2: simulate the truth with quadratic tetrahedra on the mesh (handed over "
                   "linear); 1: linear",

@@ -237,6 +237,7 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
   fem_params.young_modulus = o.young_modulus;
   fem_params.poisson_ratio = o.poisson_ratio;
   fem_params.method = o.method;
+  fem_params.law = o.material;
   // The simulated mesh: the recording's, or its quadratic promotion (same vertex numbers).
   const fem::TetMesh sim_mesh = o.element_order == 2 ? fem::QuadraticTetMesh(mesh) : mesh;
   fem::SoftBody body(sim_mesh, fem_params, fem::LumpedMassFromDensity(sim_mesh, o.density));
@@ -387,6 +388,7 @@ fs::path WriteSyntheticRecording(const SynthResult& r, const fs::path& dir_in) {
   t["material"] = {{"E", o.young_modulus},
                    {"nu", o.poisson_ratio},
                    {"method", std::string(fem::FemMethodName(o.method))},
+                   {"law", std::string(fem::MaterialLawName(o.material))},
                    {"element_order", o.element_order},
                    {"density", o.density},
                    {"gravity_on", o.gravity}};
@@ -485,6 +487,13 @@ void ReadSynthConfig(const fs::path& path, SynthOptions* o) {
       PLIANT_CHECK_INPUT(v.is_string(), where, key, ": expected a string");
       try {
         o->method = fem::ParseFemMethod(v.get<std::string>());
+      } catch (const InputError& e) {
+        throw InputError(where, StrCat(key, ": ", e.message()));
+      }
+    } else if (key == "material") {
+      PLIANT_CHECK_INPUT(v.is_string(), where, key, ": expected a string");
+      try {
+        o->material = fem::ParseMaterialLaw(v.get<std::string>());
       } catch (const InputError& e) {
         throw InputError(where, StrCat(key, ": ", e.message()));
       }

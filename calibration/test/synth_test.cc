@@ -157,6 +157,25 @@ TEST(Synth, EquilibriumAndLinearScaling) {
   EXPECT_NEAR(u1 / b.frames[1].load_displacement.z(), 2.0, 0.02);
 }
 
+// The St Venant-Kirchhoff truth: the same small-strain response as the corotated one, and a
+// press that sinks further at the strains of a firm press (the law softens in compression).
+TEST(Synth, StVenantKirchhoffTruthSoftensUnderAFirmPress) {
+  SynthOptions o = Small();
+  o.young_modulus = 4000;
+  o.forces = {0.0, 0.001, 0.6};
+  const SynthResult corotated = MakeSyntheticRecording(o);
+  o.material = fem::MaterialLaw::kStVenantKirchhoff;
+  const SynthResult svk = MakeSyntheticRecording(o);
+  for (std::size_t f = 1; f < svk.frames.size(); ++f)
+    ASSERT_EQ(svk.frames[f].newton_status, "converged") << f;
+  const double light = svk.frames[1].load_displacement.z() /
+                       corotated.frames[1].load_displacement.z();
+  const double firm = svk.frames[2].load_displacement.z() /
+                      corotated.frames[2].load_displacement.z();
+  EXPECT_NEAR(light, 1.0, 2e-3);
+  EXPECT_GT(firm, 1.03) << "sag ratio St Venant-Kirchhoff / corotated at 0.6 N";
+}
+
 TEST(Synth, NoiseFreeCloudsLieExactlyOnTheSimulatedSurface) {
   SynthOptions o = Small();
   o.noise_at_0_6m = 0;
@@ -277,13 +296,15 @@ TEST(SynthConfig, ReadsOptionsAndRefusesBadOnes) {
     std::ofstream out(file);
     out << text;
   };
-  write("{\n \"young_modulus\": 5000,\n \"forces\": [0, 0.1],\n \"method\": \"small\",\n \"seed\": 9\n}\n");
+  write("{\n \"young_modulus\": 5000,\n \"forces\": [0, 0.1],\n \"method\": \"small\",\n \"seed\": 9,\n"
+        " \"material\": \"stvenant_kirchhoff\"\n}\n");
   SynthOptions o;
   ReadSynthConfig(file, &o);
   EXPECT_EQ(o.young_modulus, 5000);
   EXPECT_EQ(o.forces, (std::vector<double>{0, 0.1}));
   EXPECT_EQ(o.method, fem::FemMethod::kSmall);
   EXPECT_EQ(o.seed, 9u);
+  EXPECT_EQ(o.material, fem::MaterialLaw::kStVenantKirchhoff);
   auto error = [&](const std::string& text) {
     write(text);
     SynthOptions x;
@@ -303,6 +324,10 @@ TEST(SynthConfig, ReadsOptionsAndRefusesBadOnes) {
   EXPECT_EQ(error("{\n \"forces\": [0, -1]\n}"),
             file.string() + ": error: forces[] = -1 must be >= 0 (N, pressing down)");
   EXPECT_EQ(error("{\n \"method\": \"fast\"\n}").rfind(file.string() + ":2: error: method: ", 0), 0u);
+  EXPECT_EQ(error("{\n \"seed\": 1,\n \"material\": \"rubber\"\n}"),
+            file.string() +
+                ":3: error: material: material = 'rubber' is not one of corotated, "
+                "stvenant_kirchhoff");
   EXPECT_NE(error("{\n \"seed\": 1,,\n}").find(file.string() + ":2: error: not valid JSON"),
             std::string::npos);
 }

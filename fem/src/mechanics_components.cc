@@ -79,6 +79,8 @@ TetFemParameters TetrahedronFEMForceField::Parameters() const {
   p.young_modulus = youngModulus.value();
   p.poisson_ratio = poissonRatio.value();
   p.method = ToMethod(method.value());
+  p.law = material.value() == MaterialOption::stvenant_kirchhoff ? MaterialLaw::kStVenantKirchhoff
+                                                                 : MaterialLaw::kCorotated;
   p.element_young_modulus = youngModulusPerElement.value();
   return p;
 }

@@ -132,6 +132,44 @@ bool Rotation(FemMethod method, const Mat3& f, Mat3& r, Mat3& s) {
 
 }  // namespace
 
+std::array<int, kQuadTetNodes> QuadraticElementNodes(const TetMesh& mesh, std::size_t e) {
+  const int num_nodes = static_cast<int>(mesh.points.size());
+  std::array<int, kQuadTetNodes> n;
+  for (int c = 0; c < 4; ++c) n[c] = mesh.tetrahedra[e][c];
+  for (int k = 0; k < 6; ++k) n[4 + k] = mesh.edge_nodes[e][k];
+  for (int v : n)
+    PLIANT_CHECK_INPUT(v >= 0 && v < num_nodes, core::SourceLocation{}, "tetrahedron ", e,
+                       ": node index ", v, " out of range [0, ", num_nodes, ")");
+  return n;
+}
+
+std::array<QuadraticPoint, kQuadTetPoints> QuadraticElementPoints(
+    const TetMesh& mesh, std::size_t e, const std::array<int, kQuadTetNodes>& n) {
+  Eigen::Matrix<double, 3, kQuadTetNodes> xe;
+  for (int c = 0; c < kQuadTetNodes; ++c) xe.col(c) = mesh.points[n[c]];
+  const double size = (xe.col(1) - xe.col(0)).norm() + (xe.col(2) - xe.col(0)).norm() +
+                      (xe.col(3) - xe.col(0)).norm();
+  const double a = (5 + 3 * std::sqrt(5.0)) / 20, b = (5 - std::sqrt(5.0)) / 20;
+  std::array<QuadraticPoint, kQuadTetPoints> points;
+  for (int q = 0; q < kQuadTetPoints; ++q) {
+    double l[4] = {b, b, b, b};
+    l[q] = a;
+    const Eigen::Matrix<double, kQuadTetNodes, 4> dl = ShapeDerivatives(l);
+    // Independent coordinates L1..L3 (L0 = 1 - L1 - L2 - L3): dN/dxi_m = dN/dL_m - dN/dL_0.
+    Eigen::Matrix<double, kQuadTetNodes, 3> dxi;
+    for (int m = 0; m < 3; ++m) dxi.col(m) = dl.col(m + 1) - dl.col(0);
+    const Mat3 jac = xe * dxi;  // dX/dxi
+    const double det = jac.determinant();
+    PLIANT_CHECK_INPUT(det > 1e-10 * size * size * size / 27, core::SourceLocation{},
+                       "tetrahedron ", e, " (nodes ", n[0], " ", n[1], " ", n[2], " ", n[3],
+                       ") is ", det < 0 ? "inverted" : "degenerate", " at quadrature point ", q,
+                       ": Jacobian determinant ", det);
+    points[q].grad.noalias() = jac.transpose().inverse() * dxi.transpose();
+    points[q].weight = det / 24;  // the reference tetrahedron's volume 1/6, four equal weights
+  }
+  return points;
+}
+
 QuadraticTetFem::QuadraticTetFem(const TetMesh& mesh, const TetFemParameters& p)
     : num_nodes_(static_cast<int>(mesh.points.size())), method_(p.method) {
   const core::SourceLocation here{};
@@ -146,35 +184,10 @@ QuadraticTetFem::QuadraticTetFem(const TetMesh& mesh, const TetFemParameters& p)
   TetrahedronFem::CheckMaterial(p, nt);
   nodes_.resize(nt);
   points_.resize(kQuadTetPoints * nt);
-  const double a = (5 + 3 * std::sqrt(5.0)) / 20, b = (5 - std::sqrt(5.0)) / 20;
   for (std::size_t e = 0; e < nt; ++e) {
-    auto& n = nodes_[e];
-    for (int c = 0; c < 4; ++c) n[c] = mesh.tetrahedra[e][c];
-    for (int k = 0; k < 6; ++k) n[4 + k] = mesh.edge_nodes[e][k];
-    for (int v : n)
-      PLIANT_CHECK_INPUT(v >= 0 && v < num_nodes_, here, "tetrahedron ", e, ": node index ", v,
-                         " out of range [0, ", num_nodes_, ")");
-    Eigen::Matrix<double, 3, kQuadTetNodes> xe;
-    for (int c = 0; c < kQuadTetNodes; ++c) xe.col(c) = mesh.points[n[c]];
-    const double size = (xe.col(1) - xe.col(0)).norm() + (xe.col(2) - xe.col(0)).norm() +
-                        (xe.col(3) - xe.col(0)).norm();
-    for (int q = 0; q < kQuadTetPoints; ++q) {
-      double l[4] = {b, b, b, b};
-      l[q] = a;
-      const Eigen::Matrix<double, kQuadTetNodes, 4> dl = ShapeDerivatives(l);
-      // Independent coordinates L1..L3 (L0 = 1 - L1 - L2 - L3): dN/dxi_m = dN/dL_m - dN/dL_0.
-      Eigen::Matrix<double, kQuadTetNodes, 3> dxi;
-      for (int m = 0; m < 3; ++m) dxi.col(m) = dl.col(m + 1) - dl.col(0);
-      const Mat3 jac = xe * dxi;  // dX/dxi
-      const double det = jac.determinant();
-      PLIANT_CHECK_INPUT(det > 1e-10 * size * size * size / 27, here, "tetrahedron ", e,
-                         " (nodes ", n[0], " ", n[1], " ", n[2], " ", n[3], ") is ",
-                         det < 0 ? "inverted" : "degenerate", " at quadrature point ", q,
-                         ": Jacobian determinant ", det);
-      Point& pt = points_[kQuadTetPoints * e + q];
-      pt.grad.noalias() = jac.transpose().inverse() * dxi.transpose();
-      pt.weight = det / 24;  // the reference tetrahedron's volume 1/6, four equal weights
-    }
+    nodes_[e] = QuadraticElementNodes(mesh, e);
+    const auto points = QuadraticElementPoints(mesh, e, nodes_[e]);
+    std::copy(points.begin(), points.end(), points_.begin() + kQuadTetPoints * e);
   }
   lambda_.resize(nt);
   mu_.resize(nt);

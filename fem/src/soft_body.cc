@@ -7,15 +7,30 @@
 
 namespace pliant::fem {
 
+namespace {
+
+// The corner tetrahedra's model: the rest positions and validation for every law.
+TetFemParameters Corotated(TetFemParameters p) {
+  p.law = MaterialLaw::kCorotated;
+  return p;
+}
+
+}  // namespace
+
 SoftBody::SoftBody(const TetMesh& mesh, const TetFemParameters& fem,
                    const Eigen::VectorXd& node_mass)
-    : fem_(mesh, fem), data_(fem_.MakeData()) {
+    : fem_(mesh, Corotated(fem)), data_(fem_.MakeData()) {
   PLIANT_CHECK_INPUT(node_mass.size() == fem_.num_nodes(), core::SourceLocation{},
                      "mass: ", node_mass.size(), " node masses, expected ", fem_.num_nodes());
   PLIANT_CHECK_INPUT((node_mass.array() > 0).all(), core::SourceLocation{},
                      "mass: every node mass must be positive (a node outside all tetrahedra?)");
   mass_ = ExpandToDofs(node_mass);
-  if (mesh.quadratic()) {
+  if (fem.law != MaterialLaw::kCorotated) {
+    hyperelastic_.emplace(mesh, fem);
+    hyperelastic_data_ = hyperelastic_->MakeData();
+    pattern_ = hyperelastic_->MakePattern();
+    hyperelastic_slots_ = hyperelastic_->ElementSlots(pattern_);
+  } else if (mesh.quadratic()) {
     quadratic_.emplace(mesh, fem);
     quadratic_data_ = quadratic_->MakeData();
     pattern_ = quadratic_->MakePattern();
@@ -85,7 +100,11 @@ SoftBodyState SoftBody::RestState() const {
 void SoftBody::ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
   f.setZero();
-  if (quadratic_) {
+  if (hyperelastic_) {
+    hyperelastic_->AddForce(x, hyperelastic_data_, f);
+    data_.num_inverted = hyperelastic_data_.num_inverted;
+    data_.energy = hyperelastic_data_.energy;
+  } else if (quadratic_) {
     quadratic_->AddForce(x, quadratic_data_, f);
     data_.num_inverted = quadratic_data_.num_inverted;
     data_.energy = quadratic_data_.energy;
@@ -101,7 +120,12 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   f.setZero();
   a.SetZero();
-  if (quadratic_) {
+  if (hyperelastic_) {
+    hyperelastic_->AddForceAndStiffness(x, hyperelastic_data_, f, k_factor, hyperelastic_slots_,
+                                        a);
+    data_.num_inverted = hyperelastic_data_.num_inverted;
+    data_.energy = hyperelastic_data_.energy;
+  } else if (quadratic_) {
     quadratic_->AddForceAndStiffness(x, quadratic_data_, f, k_factor, quadratic_slots_, a);
     data_.num_inverted = quadratic_data_.num_inverted;
     data_.energy = quadratic_data_.energy;
@@ -114,7 +138,7 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
 
 void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
                                         double k_factor, BlockSparseMatrix& a, ThreadPool* pool) {
-  if (pool == nullptr || pool->size() == 1 || quadratic_) {
+  if (pool == nullptr || pool->size() == 1 || quadratic_ || hyperelastic_) {
     ComputeForceAndStiffness(x, f, k_factor, a);
     return;
   }
@@ -163,7 +187,9 @@ void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
 void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseMatrix& a) const {
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   a.SetZero();
-  if (quadratic_)
+  if (hyperelastic_)
+    hyperelastic_->AddStiffness(hyperelastic_data_, kind, k_factor, hyperelastic_slots_, a);
+  else if (quadratic_)
     quadratic_->AddStiffness(quadratic_data_, kind, k_factor, quadratic_slots_, a);
   else
     fem_.AddStiffness(data_, kind, k_factor, slots_, a);

@@ -130,7 +130,7 @@ NewtonReport StaticNewtonSolver::Solve(SoftBodyState& state) {
   double energy = body_->potential_energy();
   load = std::max(load, norm_f);
   if (!(load > 0)) load = 1;
-  const bool use_energy = body_->fem().method() != FemMethod::kLarge;
+  const bool use_energy = body_->conservative();
   double last_increment = -1;  // of the previous iteration, none yet
   for (int it = 0; it < options_.max_iterations; ++it) {
     report.iterations = it + 1;

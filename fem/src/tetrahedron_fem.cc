@@ -247,6 +247,17 @@ std::string_view FemMethodName(FemMethod method) {
   return "?";
 }
 
+MaterialLaw ParseMaterialLaw(std::string_view name) {
+  if (name == "corotated") return MaterialLaw::kCorotated;
+  if (name == "stvenant_kirchhoff") return MaterialLaw::kStVenantKirchhoff;
+  throw core::InputError(
+      {}, core::StrCat("material = '", name, "' is not one of corotated, stvenant_kirchhoff"));
+}
+
+std::string_view MaterialLawName(MaterialLaw law) {
+  return law == MaterialLaw::kStVenantKirchhoff ? "stvenant_kirchhoff" : "corotated";
+}
+
 Mat3 PolarRotation(const Mat3& f) {
   Mat3 x = f;
   for (int it = 0; it < 40; ++it) {

@@ -2,7 +2,9 @@
 // loads and the same clamp: the same element, so the same discrete answer. Linear elasticity
 // (`small`, no NLGEOM) must agree to CalculiX's printed precision, at nu = 0.45 where linear
 // tetrahedra lock; geometric nonlinearity (`polar` against NLGEOM) to within the difference of
-// the two materials (corotated linear and St Venant-Kirchhoff, O(strain^2)).
+// the two materials (corotated linear and St Venant-Kirchhoff, O(strain^2)); the St Venant-
+// Kirchhoff law against NLGEOM, the same material, to CalculiX's convergence tolerance, with
+// quadratic elements against C3D10 and linear ones against C3D4.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -37,10 +39,11 @@ Case MakeCase(double load) {
   return c;
 }
 
-calculix::Result RunCcx(const Case& c, double nu, bool nlgeom, const std::string& name) {
+calculix::Result RunCcx(const Case& c, double nu, bool nlgeom, const std::string& name,
+                        calculix::Element element = calculix::Element::kC3D10) {
   calculix::Problem p;
   p.mesh = c.base;
-  p.element = calculix::Element::kC3D10;
+  p.element = element;
   p.young_modulus = kE;
   p.poisson_ratio = nu;
   for (size_t i = 0; i < c.base.points.size(); ++i)
@@ -50,10 +53,14 @@ calculix::Result RunCcx(const Case& c, double nu, bool nlgeom, const std::string
   return calculix::RunCalculix(p, testing::ScratchDir("ccx_quadratic_" + name));
 }
 
-// Displacements of every node of the quadratic mesh (corners, then mid-edge nodes).
-std::vector<Vec3> RunPliant(const Case& c, double nu, FemMethod method, int steps) {
-  const TetMesh& mesh = c.quadratic;
-  SoftBody body(mesh, testing::Material(method, kE, nu), LumpedMassFromDensity(mesh, 1000));
+// Displacements of every node of the quadratic mesh (corners, then mid-edge nodes), or of the
+// linear one.
+std::vector<Vec3> RunPliant(const Case& c, double nu, FemMethod method, int steps,
+                            MaterialLaw law = MaterialLaw::kCorotated, bool quadratic = true) {
+  const TetMesh& mesh = quadratic ? c.quadratic : c.base;
+  TetFemParameters material = testing::Material(method, kE, nu);
+  material.law = law;
+  SoftBody body(mesh, material, LumpedMassFromDensity(mesh, 1000));
   std::vector<int> clamp;
   for (size_t i = 0; i < mesh.points.size(); ++i)
     if (mesh.points[i].x() < 1e-12) clamp.push_back(static_cast<int>(i));
@@ -122,6 +129,35 @@ TEST(CalculixQuadratic, FiniteDeflectionMatchesC3D10Nlgeom) {
   // Measured 0.17 % (corners and mid-edge nodes alike).
   EXPECT_LT(d.corner, 0.01 * d.scale);
   EXPECT_LT(d.mid, 0.01 * d.scale);
+}
+
+TEST(CalculixQuadratic, StVenantKirchhoffMatchesNlgeomOnBothElementOrders) {
+  if (!calculix::CalculixAvailable()) GTEST_SKIP() << "ccx (calculix-ccx) missing";
+  const Case c = MakeCase(0.06);
+  const calculix::Result c3d10 = RunCcx(c, 0.4, true, "svk10");
+  ASSERT_NEAR(c3d10.final_time, 1.0, 1e-9);
+  const Compared d = Compare(c, c3d10, RunPliant(c, 0.4, FemMethod::kPolar, 4,
+                                                  MaterialLaw::kStVenantKirchhoff));
+  std::printf("C3D10 NLGEOM: max |u| %.4e m; St Venant-Kirchhoff max |du| corners %.2e, mid-edge "
+              "%.2e m\n",
+              d.scale, d.corner, d.mid);
+  EXPECT_GT(d.scale, 0.1 * kL);
+  // Measured 1.1e-7 of max |u|, CalculiX's printed precision (the polar corotated law above
+  // differs by 1.7e-3).
+  EXPECT_LT(d.corner, 1e-6 * d.scale);
+  EXPECT_LT(d.mid, 1e-6 * d.scale);
+  const calculix::Result c3d4 = RunCcx(c, 0.4, true, "svk4", calculix::Element::kC3D4);
+  ASSERT_NEAR(c3d4.final_time, 1.0, 1e-9);
+  const std::vector<Vec3> u = RunPliant(c, 0.4, FemMethod::kPolar, 4,
+                                        MaterialLaw::kStVenantKirchhoff, /*quadratic=*/false);
+  double worst = 0, scale = 0;
+  for (size_t i = 0; i < c.base.points.size(); ++i) {
+    worst = std::max(worst, (u[i] - c3d4.displacements[i]).norm());
+    scale = std::max(scale, c3d4.displacements[i].norm());
+  }
+  std::printf("C3D4 NLGEOM: max |u| %.4e m; St Venant-Kirchhoff max |du| %.2e m\n", scale, worst);
+  EXPECT_GT(scale, 0.02 * kL) << "linear tetrahedra lock, yet must bend visibly";
+  EXPECT_LT(worst, 1e-6 * scale);  // measured 2.8e-7
 }
 
 }  // namespace

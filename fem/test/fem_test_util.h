@@ -35,8 +35,9 @@ inline std::map<std::pair<int, int>, int> MidEdgeNodeMap(const TetMesh& quadrati
 }
 
 /// Consistent nodal loads of a uniform traction t (force per area) on the boundary faces whose
-/// three nodes satisfy `on_face`: each triangle of area A gives A t / 3 to each vertex, which is
-/// exact for linear triangles.
+/// three corners satisfy `on_face`: each triangle of area A gives A t / 3 to each vertex, which is
+/// exact for linear triangles; on a quadratic mesh A t / 3 to each of its mid-edge nodes and
+/// nothing to the corners, exact for 6-node triangles with straight edges.
 inline std::vector<PointForce> TractionLoads(const TetMesh& mesh,
                                              const std::function<bool(const Vec3&)>& on_face,
                                              const Vec3& traction) {
@@ -52,6 +53,7 @@ inline std::vector<PointForce> TractionLoads(const TetMesh& mesh,
     }
   }
   std::map<int, Vec3> load;
+  std::map<std::pair<int, int>, int> mid;
   for (const auto& [f, count] : faces) {
     if (count != 1) continue;
     if (!on_face(mesh.points[f[0]]) || !on_face(mesh.points[f[1]]) || !on_face(mesh.points[f[2]]))
@@ -59,7 +61,12 @@ inline std::vector<PointForce> TractionLoads(const TetMesh& mesh,
     const double area =
         0.5 *
         (mesh.points[f[1]] - mesh.points[f[0]]).cross(mesh.points[f[2]] - mesh.points[f[0]]).norm();
-    for (int a : f) {
+    std::array<int, 3> targets = f;
+    if (mesh.quadratic()) {
+      if (mid.empty()) mid = MidEdgeNodeMap(mesh);
+      targets = {mid.at({f[0], f[1]}), mid.at({f[1], f[2]}), mid.at({f[0], f[2]})};
+    }
+    for (int a : targets) {
       auto [it, inserted] = load.try_emplace(a, Vec3::Zero());
       it->second += area / 3 * traction;
     }

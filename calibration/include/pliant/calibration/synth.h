@@ -101,7 +101,8 @@ struct SynthOptions {
   double element_size = 0.008; ///< m, cylinder mesh target edge
   double young_modulus = 7489; ///< E (Pa)
   double poisson_ratio = 0.3;  ///< nu
-  fem::FemMethod method = fem::FemMethod::kPolar;
+  fem::FemMethod method = fem::FemMethod::kPolar;  ///< the rotation of the corotated law
+  fem::MaterialLaw material = fem::MaterialLaw::kCorotated;
   /// 2: the truth is simulated with quadratic (10-node) tetrahedra on the mesh, which the
   /// recording still hands over as linear (as a user's coarse mesh of a finer truth): data
   /// that a linear fit on the same mesh cannot reproduce exactly. 1: linear.

@@ -32,6 +32,7 @@ namespace pliant::fem {
 PLIANT_ENUM(FemMethodOption, small, large, polar, svd);
 PLIANT_ENUM(LinearSolverOption, cg, cholmod, factor_pcg);
 PLIANT_ENUM(TangentOption, exact, corotational);
+PLIANT_ENUM(MaterialOption, corotated, stvenant_kirchhoff);
 
 /// SOFA's RegularGridTopology + Hexa2TetraTopologicalMapping (swapping): see regular_grid.h.
 class RegularGridTopology final : public VolumeMeshComponent {
@@ -70,7 +71,8 @@ class MechanicalObject final : public core::Component, public core::StateContain
   }
 };
 
-/// Corotational linear tetrahedra (small, large = SOFA's QR frame, polar, svd).
+/// Tetrahedra of the mesh's order: corotated linear elasticity (small, large = SOFA's QR frame,
+/// polar, svd) or a hyperelastic law (HyperelasticTetFem).
 class TetrahedronFEMForceField final : public core::Component {
  public:
   PLIANT_FIELD(double, youngModulus, 1000.0, "Pa", "Young's modulus E", .min = 0.0,
@@ -81,7 +83,12 @@ class TetrahedronFEMForceField final : public core::Component {
                .min_open = true, .max_open = true);
   PLIANT_FIELD(FemMethodOption, method, FemMethodOption::large, "",
                "Element rotation: small (none), large (SOFA's QR frame), polar, svd "
-               "(handles inverted elements)");
+               "(handles inverted elements); for material corotated");
+  PLIANT_FIELD(MaterialOption, material, MaterialOption::corotated, "",
+               "Constitutive law: corotated (linear elasticity in the element's rotated frame, "
+               "SOFA's TetrahedronFEMForceField) or stvenant_kirchhoff (second Piola-Kirchhoff "
+               "stress linear in the Green-Lagrange strain, CalculiX's *ELASTIC under NLGEOM; "
+               "total Lagrangian, exact tangent)");
   PLIANT_FIELD(int, invertedElements, 0, "", "Output: elements with det F <= 0 at the last step",
                .kind = core::FieldKind::kOutput);
   TetFemParameters Parameters() const;

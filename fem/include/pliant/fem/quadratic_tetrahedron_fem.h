@@ -43,6 +43,20 @@ struct QuadraticScatter {
   std::array<unsigned char, kQuadTetNodes> order;
 };
 
+/// One quadrature point of an element: the shape-function gradients and the weight.
+struct QuadraticPoint {
+  Eigen::Matrix<double, 3, kQuadTetNodes> grad;  ///< G_a = dN_a/dX as columns (1/m)
+  double weight;                                 ///< w_q (m^3)
+};
+
+/// The 10 nodes of element e (corners, then the mid-edge nodes of kTetEdges) of a quadratic
+/// mesh, checked against the node count; throws core::InputError naming the element.
+std::array<int, kQuadTetNodes> QuadraticElementNodes(const TetMesh& mesh, std::size_t e);
+/// The element's 4-point Gauss rule at its nodes' rest positions; throws core::InputError when
+/// the Jacobian is not positive at a point (an inverted or degenerate element).
+std::array<QuadraticPoint, kQuadTetPoints> QuadraticElementPoints(
+    const TetMesh& mesh, std::size_t e, const std::array<int, kQuadTetNodes>& nodes);
+
 /// Per-step data: a rotation and stretch per quadrature point (element-major).
 struct QuadraticTetData {
   std::vector<Mat3> rotation;           ///< #T x 4 rotations R
@@ -83,10 +97,7 @@ class QuadraticTetFem {
   double Energy(const Eigen::VectorXd& x) const;
 
  private:
-  struct Point {
-    Eigen::Matrix<double, 3, kQuadTetNodes> grad;  // G_a as columns (1/m)
-    double weight;                                 // w_q (m^3)
-  };
+  using Point = QuadraticPoint;
   template <bool kStiffness>
   void ForceLoop(const Eigen::VectorXd& x, QuadraticTetData& data, Eigen::VectorXd& f,
                  double scale, const QuadraticScatter* slots, BlockSparseMatrix* matrix) const;

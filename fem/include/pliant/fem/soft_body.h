@@ -15,6 +15,7 @@
 #include "pliant/fem/block_sparse_matrix.h"
 #include "pliant/fem/body_interaction.h"
 #include "pliant/fem/boundary_conditions.h"
+#include "pliant/fem/hyperelastic_tetrahedron_fem.h"
 #include "pliant/fem/quadratic_tetrahedron_fem.h"
 #include "pliant/fem/tet_mesh.h"
 #include "pliant/fem/tetrahedron_fem.h"
@@ -34,7 +35,10 @@ class SoftBody {
   /// node_mass: #V masses (kg), e.g. LumpedMassFromDensity. Throws core::InputError on bad input.
   /// A quadratic mesh (mesh.quadratic()) gets 10-node elements (QuadraticTetFem): fem() is then
   /// the linear model of the corner tetrahedra, kept for validation and the rest positions, and
-  /// quadratic() the model that gives the forces and tangents (serial element pass).
+  /// quadratic() the model that gives the forces and tangents (serial element pass). A
+  /// hyperelastic law (fem.law) gets HyperelasticTetFem elements of the mesh's order, which
+  /// then give the forces and tangents (serial element pass; kExact its exact tangent,
+  /// kCorotational its projected positive semidefinite one).
   SoftBody(const TetMesh& mesh, const TetFemParameters& fem, const Eigen::VectorXd& node_mass);
 
   // Configuration, before stepping.
@@ -53,8 +57,11 @@ class SoftBody {
   }
   /// New moduli / Poisson ratio, same mesh and method (TetrahedronFem::SetMaterial).
   void SetMaterial(const TetFemParameters& fem) {
-    fem_.SetMaterial(fem);
+    TetFemParameters linear = fem;
+    linear.law = MaterialLaw::kCorotated;
+    fem_.SetMaterial(linear);
     if (quadratic_) quadratic_->SetMaterial(fem);
+    if (hyperelastic_) hyperelastic_->SetMaterial(fem);
   }
 
   int num_nodes() const { return fem_.num_nodes(); }
@@ -63,6 +70,12 @@ class SoftBody {
   const TetFemData& fem_data() const { return data_; }
   /// The quadratic elements, or null for linear ones.
   const QuadraticTetFem* quadratic() const { return quadratic_ ? &*quadratic_ : nullptr; }
+  /// The hyperelastic elements, or null for the corotated law.
+  const HyperelasticTetFem* hyperelastic() const {
+    return hyperelastic_ ? &*hyperelastic_ : nullptr;
+  }
+  /// True when the elastic forces derive from an energy (every law and method but `large`).
+  bool conservative() const { return hyperelastic_ || fem_.method() != FemMethod::kLarge; }
   const Eigen::VectorXd& mass() const { return mass_; }          ///< 3N diagonal of M (kg)
   const std::vector<int>& fixed_dofs() const { return fixed_; }  ///< sorted scalar dofs
   const std::vector<PointForce>& point_forces() const { return point_forces_; }
@@ -108,6 +121,9 @@ class SoftBody {
   std::optional<QuadraticTetFem> quadratic_;
   QuadraticTetData quadratic_data_;
   std::vector<QuadraticScatter> quadratic_slots_;
+  std::optional<HyperelasticTetFem> hyperelastic_;
+  HyperelasticTetData hyperelastic_data_;
+  std::vector<int> hyperelastic_slots_;
   Eigen::VectorXd mass_;
   std::vector<int> fixed_;  // sorted scalar dofs
   std::vector<PointForce> point_forces_;

@@ -48,6 +48,14 @@ enum class FemMethod { kSmall, kLarge, kPolar, kSvd };
 FemMethod ParseFemMethod(std::string_view name);
 std::string_view FemMethodName(FemMethod method);
 
+/// The constitutive law. kCorotated: linear elasticity in the element's rotated frame (the
+/// methods below; TetrahedronFem, QuadraticTetFem). kStVenantKirchhoff: the second
+/// Piola-Kirchhoff stress linear in the Green-Lagrange strain (HyperelasticTetFem).
+enum class MaterialLaw { kCorotated, kStVenantKirchhoff };
+/// "corotated", "stvenant_kirchhoff" (the field `material`). Throws core::InputError otherwise.
+MaterialLaw ParseMaterialLaw(std::string_view name);
+std::string_view MaterialLawName(MaterialLaw law);
+
 /// Which tangent stiffness to build.
 enum class TangentKind {
   kCorotational,  ///< R K_e R^T (SOFA's); exact for `small`
@@ -62,7 +70,8 @@ inline std::pair<double, double> LameCoefficients(double young, double nu) {
 struct TetFemParameters {
   double young_modulus = 1000;  ///< E (Pa), used when element_young_modulus is empty
   double poisson_ratio = 0.4;   ///< nu in (-1, 0.5)
-  FemMethod method = FemMethod::kLarge;
+  FemMethod method = FemMethod::kLarge;  ///< the rotation of law kCorotated
+  MaterialLaw law = MaterialLaw::kCorotated;
   std::vector<double> element_young_modulus;  ///< optional, #T values of E (Pa)
 };
 
