@@ -6,7 +6,8 @@
 // Full mode only (PLIANT_BENCH_FULL=1): makes PLIANT_CCX_CONTROLS (default 20) controls with
 // bin/pliant_ccx_controls (built with the tests) under build/<dir>/ccx-controls/ (kept: a rerun
 // reuses them), runs `bin/pliant calibrate CTRL --no-pictures --quiet` on each as a subprocess
-// (timed as a whole), reads result.json and prints a table. Without PLIANT_BENCH_FULL nothing is
+// (timed as a whole), reads result.json and prints a table; once with the default template and
+// once with `--set object/fem.material=stvenant_kirchhoff`. Without PLIANT_BENCH_FULL nothing is
 // registered and no ccx runs (the ctest smoke run and `scripts/bench.sh --quick`).
 //
 // Intervals: result.json parameters[i].interval_95 ([lo, hi]) when present, else value +-
@@ -79,7 +80,9 @@ double Median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-void CalculixControls(benchmark::State& state) {
+// `extra`: arguments added to every `pliant calibrate` (a case per material law); `label` names
+// the case's output folders.
+void CalculixControls(benchmark::State& state, const std::string& label, const std::string& extra) {
   const fs::path bin = BinDir();
   const fs::path generator = bin / "pliant_ccx_controls", pliant = bin / "pliant";
   const fs::path dir = bin.parent_path() / "ccx-controls";
@@ -107,10 +110,10 @@ void CalculixControls(benchmark::State& state) {
       r.size = SizeText(truth["geometry"]);
       r.e = truth["material"]["E"];
       r.nu = truth["material"]["nu"];
-      const fs::path out = dir / (std::string(name) + ".calibration");
+      const fs::path out = dir / (std::string(name) + "." + label + ".calibration");
       fs::remove_all(out);
       const std::string cmd = "'" + pliant.string() + "' calibrate '" + (dir / name).string() +
-                              "' --out '" + out.string() + "' --no-pictures --quiet > '" +
+                              "' --out '" + out.string() + "' --no-pictures --quiet " + extra + " > '" +
                               out.string() + ".log' 2>&1";
       const auto t0 = std::chrono::steady_clock::now();
       const int status = std::system(cmd.c_str());
@@ -209,7 +212,13 @@ int main(int argc, char** argv) {
                 "CalculiX controls and calibrates each, about an hour)\n");
     return 0;
   }
-  benchmark::RegisterBenchmark("CalculixControls", CalculixControls)
+  // The default template (corotated), and the St Venant-Kirchhoff law the controls were made
+  // with (docs/calibration.md, "Material law").
+  benchmark::RegisterBenchmark("CalculixControls/corotated", CalculixControls, "corotated", "")
+      ->Unit(benchmark::kSecond)
+      ->Iterations(1);
+  benchmark::RegisterBenchmark("CalculixControls/stvenant_kirchhoff", CalculixControls, "svk",
+                               "--set object/fem.material=stvenant_kirchhoff")
       ->Unit(benchmark::kSecond)
       ->Iterations(1);
   benchmark::RunSpecifiedBenchmarks();

@@ -198,7 +198,15 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
   const fem::NewtonReport r = newton_->Solve(sim_);
   sim_.v.setZero();
   CopyStateOut();
-  const std::string outcome(fem::NewtonStatusName(r.status));
+  std::string outcome(fem::NewtonStatusName(r.status));
+  // The St Venant-Kirchhoff energy depends on F^T F only, so a tetrahedron turned inside out
+  // costs no more than its mirror image: an equilibrium with inverted elements is a spurious
+  // branch (which a footprint load on a coarse mesh can reach), no state of the object. The
+  // corotated energy of an inverted element (polar, svd) grows with the inversion instead.
+  if (r.status == fem::NewtonStatus::kConverged && r.inverted_elements > 0 &&
+      body_->hyperelastic() != nullptr &&
+      body_->hyperelastic()->law() == fem::MaterialLaw::kStVenantKirchhoff)
+    outcome = "inverted_elements";
   status.set(outcome);
   newtonIterations.set(r.iterations);
   residual.set(r.residual);
@@ -207,6 +215,9 @@ void CalibrationSolver::Solve(const core::StepContext& context) {
   if (r.status == fem::NewtonStatus::kLinearSolverFailed ||
       r.status == fem::NewtonStatus::kDiverged)
     SetInvalid("Newton: " + outcome);
+  if (outcome == "inverted_elements")
+    SetInvalid("the equilibrium has " + std::to_string(r.inverted_elements) +
+               " inverted elements");
 }
 
 PLIANT_REGISTER_COMPONENT(DiscLoad, "ForceField",

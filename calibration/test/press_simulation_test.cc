@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "pliant/calibration/components.h"
+#include "pliant/fem/mechanics_components.h"
 #include "pliant/fem/mesh_io.h"
 #include "pliant/fem/mesh_topology.h"
 #include "pliant/fem/regular_grid.h"
@@ -23,6 +24,8 @@ namespace pliant::calibration {
 namespace {
 
 const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
+
+constexpr double kInvertingLoad = 3.0;  // N on one node of a 2000 Pa box
 
 // A 6 x 4 x 5 cm box of tetrahedra standing on z = 0, loaded at a top node.
 Recording MakeBoxRecording(const std::filesystem::path& dir, double force) {
@@ -139,6 +142,33 @@ TEST_F(PressSimulationTest, EqualsADirectNewtonSolveAndFollowsSetField) {
   // Warm start: solving again without a change needs (almost) no Newton iteration.
   out = sim.Simulate();
   EXPECT_LE(out[0].newton_iterations, 1);
+}
+
+// A point load far beyond the law's range: the St Venant-Kirchhoff body finds an equilibrium on
+// its inverted branch (measured: 108 elements inverted), which the solver refuses as no state of
+// the object; the corotated polar body under the same load reaches an equilibrium that stands.
+TEST_F(PressSimulationTest, AStVenantKirchhoffEquilibriumWithInvertedElementsIsRefused) {
+  const Recording r = MakeBoxRecording(dir_, kInvertingLoad);
+  for (const char* law : {"stvenant_kirchhoff", "corotated"}) {
+    PressSimulation sim(r, {1}, DefaultPressTemplate(), "press.xml", dir_.string(),
+                        DefaultFitParameters(),
+                        {{"object/spread.radius", "0"}, {"object/fem.material", law},
+                         {"object/solver.maxIterations", "200"}});
+    Eigen::VectorXd v(2);
+    v << 2000, 0.3;
+    sim.SetParameters(v);
+    const auto out = sim.Simulate();
+    const auto* fem = sim.scene(0).Find<fem::TetrahedronFEMForceField>("object/fem");
+    std::printf("%s: status %s, %d inverted, %d Newton iterations\n", law, out[0].status.c_str(),
+                fem->invertedElements.value(), out[0].newton_iterations);
+    if (std::string(law) == "stvenant_kirchhoff") {
+      EXPECT_EQ(out[0].status, "inverted_elements");
+      EXPECT_FALSE(out[0].ok);
+      EXPECT_GT(fem->invertedElements.value(), 0);
+    } else {
+      EXPECT_TRUE(out[0].ok) << out[0].status;
+    }
+  }
 }
 
 // On a frictionless table the equilibrium is unique up to an in-plane rigid motion, which the

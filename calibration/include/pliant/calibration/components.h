@@ -25,7 +25,8 @@
 //    and each solve starts from the last equilibrium in the MechanicalObject (warm start).
 //    The increment test looks at the next Newton step, estimated at the last one's rate
 //    (estimateIncrement; StaticNewtonOptions::estimate_next_increment): 10 % fewer iterations.
-//    A failed solve never throws: status says why and the component is marked invalid.
+//    A failed solve never throws: status says why and the component is marked invalid; so is
+//    a St Venant-Kirchhoff equilibrium with inverted elements.
 #pragma once
 
 #include <cstdint>
@@ -80,7 +81,9 @@ class CalibrationSolver final : public fem::SoftBodySolverComponent {
                "factor, kept across evaluations: nearby parameters change K little), cholmod "
                "(refactorised every iteration) or cg (Jacobi)");
   PLIANT_FIELD(std::string, status, "", "",
-               "Output: converged, max_iterations, linear_solver_failed or bad_model",
+               "Output: converged, max_iterations, linear_solver_failed, diverged, "
+               "inverted_elements (St Venant-Kirchhoff converged to a state with det F <= 0 "
+               "somewhere: its spurious inverted branch) or bad_model",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, newtonIterations, 0, "", "Output: Newton iterations of the last solve",
                .kind = core::FieldKind::kOutput);
