@@ -318,6 +318,15 @@ SynthResult MakeSyntheticRecording(const SynthOptions& o) {
     }
     Eigen::VectorXd f(body.num_dofs());
     body.ComputeForce(state.x, f);
+    truth.inverted_elements = body.fem_data().num_inverted;
+    // The St Venant-Kirchhoff energy depends on F^T F only: an equilibrium with inverted
+    // elements lies on its spurious branch, and the calibration refuses such states.
+    PLIANT_CHECK_INPUT(o.material != fem::MaterialLaw::kStVenantKirchhoff ||
+                           truth.inverted_elements == 0,
+                       (SourceLocation{"synth options"}), "frame '", truth.name, "' (", force,
+                       " N): the St Venant-Kirchhoff truth has ", truth.inverted_elements,
+                       " inverted elements (the law's spurious branch under a point load); "
+                       "lower the forces or raise young_modulus");
     truth.contact_force = body.contact_force();
     const Vec3 weight = o.gravity ? Vec3(total_mass * g) : Vec3::Zero();
     truth.support_reaction = -(Vec3(0, 0, -force) + weight + truth.contact_force);
@@ -434,6 +443,7 @@ fs::path WriteSyntheticRecording(const SynthResult& r, const fs::path& dir_in) {
     frames.push_back({{"name", f.name},
                       {"force_N", f.force},
                       {"newton_status", f.newton_status},
+                      {"inverted_elements", f.inverted_elements},
                       {"newton_iterations", f.newton_iterations},
                       {"contact_force_N", Vec(f.contact_force)},
                       {"support_reaction_N", Vec(f.support_reaction)},

@@ -414,6 +414,46 @@ TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
   EXPECT_LT(std::sqrt(r.error), 2e-5);  // m: the fit is exact, not the sampling's 0.5 mm
 }
 
+// A noise-free St Venant-Kirchhoff cylinder pressed by a point load: the template with the same
+// law recovers it exactly (measured: E -0.014 %, nu 0.3004, rms 0.1 um), the corotated template
+// (the default) does not (E -14 %, nu 0.224), with an rms residual (36 um) far below a depth
+// camera's noise: the material law at finite strain biases E, and the data alone hardly shows
+// it. Slow: PLIANT_SLOW_TESTS=1.
+TEST(Calibrate, TheMaterialLawAtFiniteStrainMatters) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+  SynthOptions so;
+  so.noise_at_0_6m = 0;
+  so.quantisation = 0;
+  so.outlier_fraction = 0;
+  so.misregistration_mm = 0;
+  so.misregistration_deg = 0;
+  so.forces = {0.0, 0.1, 0.2};  // 0.4 N inverts an element under the point load
+  so.seed = 4;
+  so.material = fem::MaterialLaw::kStVenantKirchhoff;
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth_svk";
+  std::filesystem::remove_all(dir);
+  WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
+  const Recording rec = LoadRecording(dir);
+  CalibrationOptions o;
+  o.align = false;
+  o.optimizer.starts = 1;
+  o.sets = {{"object/spread.radius", "0"}, {"object/table.stiffness", "10000"},
+            {"object/fem.material", "stvenant_kirchhoff"}};
+  const CalibrationResult same = Calibrate(rec, o);
+  o.sets.pop_back();
+  const CalibrationResult corotated = Calibrate(rec, o);
+  const double de_same = same.parameters[0].value / so.young_modulus - 1;
+  const double de_corotated = corotated.parameters[0].value / so.young_modulus - 1;
+  std::printf("E error: St Venant-Kirchhoff template %+.3f %%, corotated %+.3f %%; nu %.4f, %.4f; "
+              "rms %.1f, %.1f um\n",
+              100 * de_same, 100 * de_corotated, same.parameters[1].value,
+              corotated.parameters[1].value, 1e6 * std::sqrt(same.error / 4),
+              1e6 * std::sqrt(corotated.error / 4));
+  EXPECT_NEAR(de_same, 0.0, 2e-3);
+  EXPECT_NEAR(same.parameters[1].value, so.poisson_ratio, 3e-3);
+  EXPECT_GT(std::abs(de_corotated), 3 * std::abs(de_same) + 0.005);
+}
+
 TEST(Calibrate, RefusesARecordingWithNothingToFit) {
   const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "none";
   Recording rec = MakeRecording(dir, Truth{});

@@ -162,7 +162,7 @@ TEST(Synth, EquilibriumAndLinearScaling) {
 TEST(Synth, StVenantKirchhoffTruthSoftensUnderAFirmPress) {
   SynthOptions o = Small();
   o.young_modulus = 4000;
-  o.forces = {0.0, 0.001, 0.6};
+  o.forces = {0.0, 0.001, 0.3};
   const SynthResult corotated = MakeSyntheticRecording(o);
   o.material = fem::MaterialLaw::kStVenantKirchhoff;
   const SynthResult svk = MakeSyntheticRecording(o);
@@ -173,7 +173,19 @@ TEST(Synth, StVenantKirchhoffTruthSoftensUnderAFirmPress) {
   const double firm = svk.frames[2].load_displacement.z() /
                       corotated.frames[2].load_displacement.z();
   EXPECT_NEAR(light, 1.0, 2e-3);
-  EXPECT_GT(firm, 1.03) << "sag ratio St Venant-Kirchhoff / corotated at 0.6 N";
+  std::printf("sag ratio St Venant-Kirchhoff / corotated: %.4f at 1 mN, %.4f at 0.3 N\n", light, firm);
+  EXPECT_GT(firm, 1.1) << "measured 1.31";
+  EXPECT_EQ(svk.frames[2].inverted_elements, 0);
+  // A point load that turns an element inside out: no truth.
+  o.forces = {0.0, 3.0};
+  try {
+    MakeSyntheticRecording(o);
+    ADD_FAILURE() << "an inverted St Venant-Kirchhoff truth was made";
+  } catch (const core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 'press-1' (3 N): the St Venant-Kirchhoff truth has"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Synth, NoiseFreeCloudsLieExactlyOnTheSimulatedSurface) {

@@ -135,6 +135,7 @@ struct SynthFrameTruth {
   double force = 0;                 ///< N, along -z
   std::string newton_status;        ///< fem::NewtonStatusName
   int newton_iterations = 0;
+  int inverted_elements = 0;        ///< elements with det F <= 0 at the equilibrium
   Vec3 contact_force = Vec3::Zero();   ///< total table reaction (N)
   Vec3 support_reaction = Vec3::Zero();  ///< force carried by the 3-2-1 nodes (N), ~0
   Vec3 load_displacement = Vec3::Zero(); ///< m, of the loaded node
