@@ -384,20 +384,26 @@ TEST(Calibrate, TheThreadCountDoesNotChangeTheResult) {
   }
 }
 
-// A noise-free `pliant synth` cylinder (the generator's own FEM, renderer and camera; no
-// misregistration): the surface form of eq. (4) has its minimum at the truth. The paper's
-// point-set form left nu at 0.280 instead of 0.300 on this kind of recording, E fixed
-// (docs/calibration.md). Slow (two loaded frames, ~60 evaluations): PLIANT_SLOW_TESTS=1.
-TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
-  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+// `pliant synth` options without noise, quantisation, outliers or misregistration.
+SynthOptions NoiseFreeSynth() {
   SynthOptions so;
   so.noise_at_0_6m = 0;
   so.quantisation = 0;
   so.outlier_fraction = 0;
   so.misregistration_mm = 0;
   so.misregistration_deg = 0;
-  so.forces = {0.0, 0.2, 0.4};
   so.seed = 4;
+  return so;
+}
+
+// A noise-free `pliant synth` cylinder (the generator's own FEM, renderer and camera; no
+// misregistration): the surface form of eq. (4) has its minimum at the truth. The paper's
+// point-set form left nu at 0.280 instead of 0.300 on this kind of recording, E fixed
+// (docs/calibration.md). Slow (two loaded frames, ~60 evaluations): PLIANT_SLOW_TESTS=1.
+TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
+  if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
+  SynthOptions so = NoiseFreeSynth();
+  so.forces = {0.0, 0.2, 0.4};
   const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth0";
   std::filesystem::remove_all(dir);
   WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
@@ -421,14 +427,8 @@ TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
 // it. Slow: PLIANT_SLOW_TESTS=1.
 TEST(Calibrate, TheMaterialLawAtFiniteStrainMatters) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
-  SynthOptions so;
-  so.noise_at_0_6m = 0;
-  so.quantisation = 0;
-  so.outlier_fraction = 0;
-  so.misregistration_mm = 0;
-  so.misregistration_deg = 0;
+  SynthOptions so = NoiseFreeSynth();
   so.forces = {0.0, 0.1, 0.2};  // 0.4 N inverts an element under the point load
-  so.seed = 4;
   so.material = fem::MaterialLaw::kStVenantKirchhoff;
   const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth_svk";
   std::filesystem::remove_all(dir);
