@@ -396,6 +396,21 @@ SynthOptions NoiseFreeSynth() {
   return so;
 }
 
+// The recording of `so` (written to calibration_test_tmp/NAME and read back) and the options
+// that fit it with the generator's own load and table: a point load, 1e4 N/m per node; no ICP,
+// one start.
+std::pair<Recording, CalibrationOptions> NoiseFreeFit(const SynthOptions& so,
+                                                      const std::string& name) {
+  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / name;
+  std::filesystem::remove_all(dir);
+  WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
+  CalibrationOptions o;
+  o.align = false;
+  o.optimizer.starts = 1;
+  o.sets = {{"object/spread.radius", "0"}, {"object/table.stiffness", "10000"}};
+  return {LoadRecording(dir), o};
+}
+
 // A noise-free `pliant synth` cylinder (the generator's own FEM, renderer and camera; no
 // misregistration): the surface form of eq. (4) has its minimum at the truth. The paper's
 // point-set form left nu at 0.280 instead of 0.300 on this kind of recording, E fixed
@@ -404,15 +419,7 @@ TEST(Calibrate, RecoversNuFromANoiseFreeSyntheticCylinder) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
   SynthOptions so = NoiseFreeSynth();
   so.forces = {0.0, 0.2, 0.4};
-  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth0";
-  std::filesystem::remove_all(dir);
-  WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
-  const Recording rec = LoadRecording(dir);
-  CalibrationOptions o;
-  o.align = false;
-  o.optimizer.starts = 1;
-  // The generator's load and table: a point load, 1e4 N/m per node.
-  o.sets = {{"object/spread.radius", "0"}, {"object/table.stiffness", "10000"}};
+  const auto [rec, o] = NoiseFreeFit(so, "synth0");
   const CalibrationResult r = Calibrate(rec, o);
   ASSERT_EQ(r.parameters.size(), 2u);
   EXPECT_NEAR(r.parameters[0].value / so.young_modulus, 1.0, 2e-3);
@@ -430,18 +437,10 @@ TEST(Calibrate, TheMaterialLawAtFiniteStrainMatters) {
   SynthOptions so = NoiseFreeSynth();
   so.forces = {0.0, 0.1, 0.2};  // 0.4 N inverts an element under the point load
   so.material = fem::MaterialLaw::kStVenantKirchhoff;
-  const auto dir = std::filesystem::path(PLIANT_BINARY_DIR) / "calibration_test_tmp" / "synth_svk";
-  std::filesystem::remove_all(dir);
-  WriteSyntheticRecording(MakeSyntheticRecording(so), dir);
-  const Recording rec = LoadRecording(dir);
-  CalibrationOptions o;
-  o.align = false;
-  o.optimizer.starts = 1;
-  o.sets = {{"object/spread.radius", "0"}, {"object/table.stiffness", "10000"},
-            {"object/fem.material", "stvenant_kirchhoff"}};
-  const CalibrationResult same = Calibrate(rec, o);
-  o.sets.pop_back();
+  auto [rec, o] = NoiseFreeFit(so, "synth_svk");
   const CalibrationResult corotated = Calibrate(rec, o);
+  o.sets.emplace_back("object/fem.material", "stvenant_kirchhoff");
+  const CalibrationResult same = Calibrate(rec, o);
   const double de_same = same.parameters[0].value / so.young_modulus - 1;
   const double de_corotated = corotated.parameters[0].value / so.young_modulus - 1;
   std::printf("E error: St Venant-Kirchhoff template %+.3f %%, corotated %+.3f %%; nu %.4f, %.4f; "

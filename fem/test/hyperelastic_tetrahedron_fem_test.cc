@@ -111,6 +111,19 @@ Deformed MakeDeformed(bool quadratic) {
   return d;
 }
 
+// K at x, dense, of the given kind (the force pass first, as a solver calls it).
+Eigen::MatrixXd DenseTangent(const HyperelasticTetFem& fem, const Eigen::VectorXd& x,
+                             TangentKind kind) {
+  BlockSparseMatrix k = fem.MakePattern();
+  const std::vector<int> slots = fem.ElementSlots(k);
+  HyperelasticTetData data = fem.MakeData();
+  Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
+  fem.AddForce(x, data, f);
+  k.SetZero();
+  fem.AddStiffness(data, kind, 1.0, slots, k);
+  return k.ToDense();
+}
+
 TEST(HyperelasticTetFem, ForceIsMinusEnergyGradient) {
   for (bool quadratic : {false, true}) {
     const Deformed d = MakeDeformed(quadratic);
@@ -135,14 +148,10 @@ TEST(HyperelasticTetFem, TangentMatchesFiniteDifferencesAndIsSymmetric) {
   for (bool quadratic : {false, true}) {
     const Deformed d = MakeDeformed(quadratic);
     const HyperelasticTetFem fem(d.mesh, Svk());
-    BlockSparseMatrix k = fem.MakePattern();
-    const std::vector<int> slots = fem.ElementSlots(k);
+    const Eigen::MatrixXd exact = DenseTangent(fem, d.x, TangentKind::kExact);
     HyperelasticTetData data = fem.MakeData();
     Eigen::VectorXd f = Eigen::VectorXd::Zero(d.x.size());
     fem.AddForce(d.x, data, f);
-    k.SetZero();
-    fem.AddStiffness(data, TangentKind::kExact, 1.0, slots, k);
-    const Eigen::MatrixXd exact = k.ToDense();
     const double h = 1e-7;
     Eigen::MatrixXd fd(d.x.size(), d.x.size());
     for (Eigen::Index j = 0; j < d.x.size(); ++j) {
@@ -159,6 +168,7 @@ TEST(HyperelasticTetFem, TangentMatchesFiniteDifferencesAndIsSymmetric) {
     EXPECT_LT((fd - fd.transpose()).lpNorm<Eigen::Infinity>(), 1e-5 * scale) << quadratic;
     // The fused pass gives the same force and twice the matrix at scale 2.
     BlockSparseMatrix k2 = fem.MakePattern();
+    const std::vector<int> slots = fem.ElementSlots(k2);
     k2.SetZero();
     Eigen::VectorXd f2 = Eigen::VectorXd::Zero(d.x.size());
     HyperelasticTetData d2 = fem.MakeData();
@@ -174,14 +184,8 @@ TEST(HyperelasticTetFem, SmallStrainLimitIsTheCorotatedMaterialAndRotationsAreFr
   for (bool quadratic : {false, true}) {
     const Deformed d = MakeDeformed(quadratic);
     const HyperelasticTetFem fem(d.mesh, Svk());
-    BlockSparseMatrix k = fem.MakePattern();
-    const std::vector<int> slots = fem.ElementSlots(k);
-    HyperelasticTetData data = fem.MakeData();
     const Eigen::VectorXd rest = Flatten(d.mesh.points);
-    Eigen::VectorXd f = Eigen::VectorXd::Zero(rest.size());
-    k.SetZero();
-    fem.AddForceAndStiffness(rest, data, f, 1.0, slots, k);
-    const Eigen::MatrixXd svk = k.ToDense();
+    const Eigen::MatrixXd svk = DenseTangent(fem, rest, TangentKind::kExact);
     // The corotated body's tangent on the same mesh and pattern.
     SoftBody body(d.mesh, testing::Material(FemMethod::kPolar, kE, kNu),
                   LumpedMassFromDensity(d.mesh, 1000));
@@ -195,10 +199,12 @@ TEST(HyperelasticTetFem, SmallStrainLimitIsTheCorotatedMaterialAndRotationsAreFr
     Eigen::VectorXd x(rest.size());
     for (size_t i = 0; i < d.mesh.points.size(); ++i)
       x.segment<3>(3 * i) = r * d.mesh.points[i] + Vec3(1, 2, 3);
-    f.setZero();
+    HyperelasticTetData data = fem.MakeData();
+    Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
     fem.AddForce(x, data, f);
     EXPECT_LT(data.energy, 1e-20);
-    EXPECT_LT(f.lpNorm<Eigen::Infinity>(), 1e-9 * corot.lpNorm<Eigen::Infinity>() * 1e-3);
+    // Against the force of a 1e-9 strain, K times 1e-9 of the box's 0.2 m.
+    EXPECT_LT(f.lpNorm<Eigen::Infinity>(), 1e-9 * 0.2 * corot.lpNorm<Eigen::Infinity>());
   }
 }
 
@@ -208,29 +214,19 @@ TEST(HyperelasticTetFem, ProjectedTangentIsPositiveSemidefiniteAndExactAtRest) {
   for (bool quadratic : {false, true}) {
     const Deformed d = MakeDeformed(quadratic);
     const HyperelasticTetFem fem(d.mesh, Svk());
-    BlockSparseMatrix k = fem.MakePattern();
-    const std::vector<int> slots = fem.ElementSlots(k);
-    auto dense = [&](const Eigen::VectorXd& x, TangentKind kind) {
-      HyperelasticTetData data = fem.MakeData();
-      Eigen::VectorXd f = Eigen::VectorXd::Zero(x.size());
-      fem.AddForce(x, data, f);
-      k.SetZero();
-      fem.AddStiffness(data, kind, 1.0, slots, k);
-      const Eigen::MatrixXd upper = k.ToDense();
-      return upper;
-    };
     const Eigen::VectorXd rest = Flatten(d.mesh.points);
-    const Eigen::MatrixXd at_rest = dense(rest, TangentKind::kExact);
-    EXPECT_LT((dense(rest, TangentKind::kCorotational) - at_rest).lpNorm<Eigen::Infinity>(),
+    const Eigen::MatrixXd at_rest = DenseTangent(fem, rest, TangentKind::kExact);
+    const Eigen::MatrixXd projected_at_rest = DenseTangent(fem, rest, TangentKind::kCorotational);
+    EXPECT_LT((projected_at_rest - at_rest).lpNorm<Eigen::Infinity>(),
               1e-9 * at_rest.lpNorm<Eigen::Infinity>());
     Eigen::VectorXd squeezed = rest;
     for (Eigen::Index i = 0; i < rest.size(); i += 3) squeezed[i] *= 0.6;
     const double scale = at_rest.lpNorm<Eigen::Infinity>();
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> exact(
-        dense(squeezed, TangentKind::kExact));
+        DenseTangent(fem, squeezed, TangentKind::kExact));
     EXPECT_LT(exact.eigenvalues().minCoeff(), -1e-3 * scale) << quadratic;
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> projected(
-        dense(squeezed, TangentKind::kCorotational));
+        DenseTangent(fem, squeezed, TangentKind::kCorotational));
     EXPECT_GT(projected.eigenvalues().minCoeff(), -1e-10 * scale) << quadratic;
   }
 }
