@@ -1,4 +1,6 @@
 find_package(NLopt REQUIRED)
+# Boost.Math (header-only): Brent's minimiser in src/profile.cc.
+find_package(Boost 1.74 REQUIRED)
 # PCL is slow to compile: only src/clouds_pcl.cc includes its headers.
 find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search sample_consensus segmentation
   filters registration)
@@ -8,7 +10,7 @@ if(NOT calibration_sources)
 endif()
 pliant_add_module(NAME calibration SOURCES ${calibration_sources}
   PUBLIC_DEPS pliant::fem pliant::render pliant::core Eigen3::Eigen
-  PRIVATE_DEPS NLopt::nlopt nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
+  PRIVATE_DEPS NLopt::nlopt nlohmann_json::nlohmann_json Boost::headers ${PCL_LIBRARIES})
 target_include_directories(pliant_calibration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pliant_calibration PRIVATE ${PCL_DEFINITIONS})
 # OpenCV (core, imgproc) only in src/plot_opencv.cc: the convergence plot.

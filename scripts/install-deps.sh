@@ -8,7 +8,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
   # numerics
   libeigen3-dev libsuitesparse-dev libopenblas0-pthread libopenblas-pthread-dev
-  libnlopt-dev libnlopt-cxx-dev
+  libnlopt-dev libnlopt-cxx-dev libboost-dev
   # engine
   libtinyxml2-dev nlohmann-json3-dev libcli11-dev
   # geometry, meshes, collision
