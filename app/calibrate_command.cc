@@ -227,7 +227,19 @@ int RunCalibrate(const CalibrateArgs& a) {
         const std::string sys = shift;
         std::printf("  %-28s   95 %%: %.4g .. %.4g (noise %.3g, blocks %.3g%s)\n", "",
                     p.interval_low, p.interval_high, p.sigma_noise, p.sigma_blocks, sys.c_str());
+        if (p.profiled)
+          std::printf("  %-28s   statistical 95 %% from the profile along nu: %.4g .. %.4g\n",
+                      "", p.profile_low, p.profile_high);
       }
+    }
+    if (r.nu_profile.computed) {
+      const auto& np = r.nu_profile;
+      std::printf("  profile along nu (profile-nu.png): within the 95 %% threshold for nu in "
+                  "%.3f%s .. %.3f%s, %.2f wide: %s\n",
+                  np.low, np.low_open ? " (bound)" : "", np.high, np.high_open ? " (bound)" : "",
+                  np.extent(),
+                  np.extent() > calibration::kNuValleyWidth ? "a valley, nu is not pinned down by this recording"
+                                     : "nu is identifiable");
     }
     std::printf("  rms residual %.3f mm, noise %.3f mm; outputs in %s\n",
                 1e3 * r.rms_residual, 1e3 * r.noise_sigma, out.string().c_str());

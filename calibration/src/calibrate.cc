@@ -42,8 +42,7 @@ using core::StrCat;
 namespace {
 
 constexpr double kHuge = 1e300;
-// A Poisson ratio whose 95 % interval is wider than this is called not identifiable.
-constexpr double kPoissonValley = 0.15;
+constexpr double kPoissonValley = kNuValleyWidth;
 
 double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -363,7 +362,9 @@ CalibrationResult CalibrateQuadratic(Recording& recording, CalibrationOptions& o
                                      CalibrationResult* linear, double step) {
   PLIANT_CHECK_INPUT(step > 0 && step < 1, core::SourceLocation{}, "CalibrateQuadratic: step = ",
                      step, " must be in (0, 1) (unit-cube units)");
-  CalibrationResult first = Calibrate(recording, options);
+  CalibrationOptions pre = options;
+  pre.profile_nu = false;  // the quadratic fit profiles its own optimum
+  CalibrationResult first = Calibrate(recording, pre);
   if (!first.complete) {  // stopped in the linear fit: that is the result
     first.warnings.push_back("stopped in the linear pre-fit: the point is a linear fit's");
     if (linear != nullptr) *linear = first;
@@ -656,6 +657,19 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     return std::isfinite(total) ? total / static_cast<double>(nf) : kHuge;
   };
   const std::vector<Eigen::VectorXd> rest_shapes(nf, Flatten(rec.mesh.points));
+  // An evaluation that also returns the shapes, Newton started from `guess` when not null.
+  auto solve_shapes = [&](const Eigen::VectorXd& u, const std::vector<Eigen::VectorXd>* guess) {
+    if (guess != nullptr) {
+      std::vector<std::vector<Eigen::Vector3d>> start(nf);
+      for (std::size_t k = 0; k < nf; ++k) start[k] = Unflatten((*guess)[k]);
+      sim.SetInitialShapes(std::move(start));
+    }
+    ShapeSample s;
+    s.error = evaluate(u);
+    s.ok = s.error < kHuge;
+    for (std::size_t k = 0; k < nf; ++k) s.shapes.push_back(Flatten(last_sims[k].positions));
+    return s;
+  };
   // The linearised search's model at the optimum (empty with Nelder-Mead).
   LinearisedShapeModel shape_model;
   auto search = [&](const NelderMeadOptions& nm,
@@ -671,21 +685,8 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       }
     const Eigen::VectorXd start =
         nm.centres.empty() ? StartingPoints(dim, 1).front() : nm.centres.front();
-    auto exact = [&](const Eigen::VectorXd& u, const std::vector<Eigen::VectorXd>* guess) {
-      ShapeSample s;
-      if (guess != nullptr) {
-        std::vector<std::vector<Eigen::Vector3d>> start(nf);
-        for (std::size_t k = 0; k < nf; ++k) start[k] = Unflatten((*guess)[k]);
-        sim.SetInitialShapes(std::move(start));
-      }
-      s.error = evaluate(u);
-      s.ok = s.error < kHuge;
-      s.shapes.resize(nf);
-      for (std::size_t k = 0; k < nf; ++k) s.shapes[k] = Flatten(last_sims[k].positions);
-      return s;
-    };
     LinearisedSearchResult ls = MinimizeLinearisedModel(
-        exact, shape_error, rest_shapes, start, lo,
+        solve_shapes, shape_error, rest_shapes, start, lo,
         [&](int, int solve, double value, double best) {
           if (on_evaluation) on_evaluation(0, solve, value, std::min(value, best));
         });
@@ -1008,6 +1009,82 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     last_loose = loose;
     result.evaluations = evaluations;
   }
+  // 7. The profile along nu (profile.h): the valley's extent, which the Hessian does not see.
+  // Its threshold makes a quadratic valley give back the interval of sigma_statistical.
+  int i_nu = -1, i_young = -1;
+  for (int k = 0; k < dim; ++k) {
+    if (fit[k].path.ends_with(".poissonRatio") && fit[k].scale == ParameterScale::kLinear)
+      i_nu = k;
+    if (fit[k].path.ends_with(".youngModulus") && fit[k].scale == ParameterScale::kLog)
+      i_young = k;
+  }
+  const double birge =
+      result.noise_sigma > 0 ? std::max(1.0, result.rms_residual / result.noise_sigma) : 1.0;
+  double profile_kappa = 0;  // the threshold's scale (step 6b)
+  if (options.profile_nu && i_nu >= 0 && i_young >= 0 && result.residual_count > 0 &&
+      result.error < kHuge && !(stop != nullptr && stop->load())) {
+    const double s_noise = std::sqrt(std::max(0.0, result.covariance(i_nu, i_nu)));
+    const double s_blocks = std::sqrt(std::max(0.0, result.covariance_blocks(i_nu, i_nu)));
+    double ratio = birge * birge;
+    if (std::isfinite(s_noise) && s_noise > 0 && std::isfinite(s_blocks))
+      ratio *= std::max(1.0, (s_blocks / s_noise) * (s_blocks / s_noise));
+    profile_kappa = sigma2 * (1 + options.alpha) / result.residual_count * ratio;
+    const double kappa = profile_kappa;
+    const auto sims = last_sims;
+    const auto res = last_res;
+    const auto vis = last_vis, loose = last_loose;
+    ShapeSample optimum;
+    optimum.ok = true;
+    optimum.error = result.error;
+    for (std::size_t k = 0; k < nf; ++k) optimum.shapes.push_back(Flatten(last_sims[k].positions));
+    auto solve = [&](double young, double nu, const std::vector<Eigen::VectorXd>* guess) {
+      Eigen::VectorXd u = u_best;
+      u[i_young] = fit[i_young].ToUnit(young);
+      u[i_nu] = fit[i_nu].ToUnit(nu);
+      ++evaluations;
+      return solve_shapes(u, guess);
+    };
+    ProfileOptions po = options.profile;
+    po.stop = stop;
+    const auto t_profile = std::chrono::steady_clock::now();
+    result.nu_profile = ProfileAlongNu(
+        solve, shape_error, rest_shapes, optimum, fit[i_young].FromUnit(u_best[i_young]),
+        fit[i_nu].FromUnit(u_best[i_nu]), fit[i_young].lower, fit[i_young].upper,
+        fit[i_nu].lower, fit[i_nu].upper, 3.84 * kappa, po);
+    const NuProfile& np = result.nu_profile;
+    Log(options, StrCat("profile along nu: ", np.points.size(), " points, ", np.solves,
+                        " solves, ", np.model_evaluations, " model evaluations, ",
+                        Seconds(t_profile), " s; within the 95 % threshold for nu in [",
+                        np.low, np.low_open ? " (open)" : "", ", ", np.high,
+                        np.high_open ? " (open)" : "", "]", np.note.empty() ? "" : ": ", np.note));
+    if (np.least_error < np.optimum_error)
+      result.warnings.push_back(StrCat(
+          "the profile along nu found a lower error (", np.least_error, " m^2 at nu = ",
+          np.least_nu, ") than the fit's optimum (", np.optimum_error,
+          " m^2): the search stopped short of the valley's floor; the intervals are the "
+          "profile's"));
+    for (const auto& c : np.checks)
+      Log(options, StrCat("  check at nu = ", c.nu, ", E = ", c.young, ": e - e* = ",
+                          c.model_error - np.optimum_error, " modelled, ",
+                          c.real_error - np.optimum_error, " solved (threshold ",
+                          np.threshold - np.optimum_error, ")"));
+    if (stop != nullptr && stop->load()) return stopped();
+    last_sims = sims;
+    last_res = res;
+    last_vis = vis;
+    last_loose = loose;
+    result.evaluations = evaluations;
+  }
+  // The E along the valley where the profile crosses `nu` (interpolated between its points).
+  auto valley_young = [&](double nu) {
+    const auto& pts = result.nu_profile.points;
+    for (std::size_t k = 1; k < pts.size(); ++k)
+      if (nu <= pts[k].nu || k + 1 == pts.size()) {
+        const double t = std::clamp((nu - pts[k - 1].nu) / (pts[k].nu - pts[k - 1].nu), 0.0, 1.0);
+        return std::exp((1 - t) * std::log(pts[k - 1].young) + t * std::log(pts[k].young));
+      }
+    return pts.front().young;
+  };
   for (int k = 0; k < dim; ++k) {
     ParameterFit p;
     p.parameter = fit[k];
@@ -1019,9 +1096,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     // A residual above the noise says the model misses something the noise formula does not
     // count: the statistical sigma is scaled by their ratio (the Birge ratio, the square root
     // of the reduced chi-square; Birge 1932), never shrunk by it.
-    const double birge = result.noise_sigma > 0
-                             ? std::max(1.0, result.rms_residual / result.noise_sigma)
-                             : 1.0;
     const double s_stat =
         birge * (std::isfinite(s_blocks) ? std::max(s_noise, s_blocks) : s_noise);
     // The discretisation estimate: the shift from the coarser model's fit.
@@ -1051,6 +1125,50 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
       p.interval_low = fit[k].lower;
       p.interval_high = fit[k].upper;
     }
+    // With a profile, the statistical interval of nu is where the profile crosses its
+    // threshold, and that of E the E along the valley between those nu (for a quadratic
+    // valley both equal the sigma_statistical intervals); the systematic is added to each
+    // side in quadrature, in natural coordinates.
+    const NuProfile& np = result.nu_profile;
+    if (np.computed && (k == i_nu || k == i_young)) {
+      double lo = np.low, hi = np.high;
+      if (k == i_young) {
+        lo = hi = p.value;
+        for (const auto& pt : np.points)
+          if (pt.nu >= np.low && pt.nu <= np.high) lo = std::min(lo, pt.young), hi = std::max(hi, pt.young);
+        for (const double at : {np.low, np.high}) {
+          lo = std::min(lo, valley_young(at));
+          hi = std::max(hi, valley_young(at));
+        }
+      }
+      const double nat = log ? std::log(p.value) : p.value;
+      double d_lo = nat - (log ? std::log(lo) : lo), d_hi = (log ? std::log(hi) : hi) - nat;
+      if (k == i_young) {
+        // The valley's E range is the interval's part along the valley; across it, at fixed
+        // nu, the conditional interval 1.96 sqrt(2 kappa / H_EE) (by the Schur complement, the
+        // two add up to the marginal interval of a quadratic valley).
+        const double across = hn(k, k) > 0
+                                  ? 1.96 * std::sqrt(2 * profile_kappa / hn(k, k))
+                                  : std::numeric_limits<double>::infinity();
+        d_lo = std::hypot(d_lo, across);
+        d_hi = std::hypot(d_hi, across);
+        lo = std::exp(nat - d_lo);
+        hi = std::exp(nat + d_hi);
+      }
+      p.profiled = true;
+      p.profile_low = lo;
+      p.profile_high = hi;
+      const double t_lo = nat - std::hypot(d_lo, 1.96 * s_sys);
+      const double t_hi = nat + std::hypot(d_hi, 1.96 * s_sys);
+      p.interval_low = std::max(fit[k].lower, log ? std::exp(t_lo) : t_lo);
+      p.interval_high = std::min(fit[k].upper, log ? std::exp(t_hi) : t_hi);
+      const double s_profile = (d_lo + d_hi) / (2 * 1.96);
+      const double s_total = std::hypot(s_profile, s_sys);
+      p.sigma = log ? s_total * p.value : s_total;
+      p.relative_sigma = log ? s_total
+                             : (p.value != 0 ? s_total / std::abs(p.value)
+                                             : std::numeric_limits<double>::infinity());
+    }
     // At a bound: within two stopping steps of it (Nelder-Mead stops up to xtol short of a
     // bound it presses against), or the stencil's quadratic model has its minimum along this
     // coordinate outside the box (the error still falls towards the bound).
@@ -1058,13 +1176,16 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     const double model_min = hu(k, k) > 0 ? c[k] - gu[k] / hu(k, k) : c[k];
     p.at_bound = u_best[k] < near || u_best[k] > 1 - near ||
                  (hu(k, k) > 0 && (model_min < 0 || model_min > 1));
+    // A profiled parameter's sigma is the profile's (the Hessian's curvature at the optimum
+    // does not decide it: on a rough error it can be indefinite where the valley is not).
+    const double s_final = p.profiled ? (log ? p.relative_sigma : p.sigma) : s_nat;
     const double range_sigma = fit[k].scale == ParameterScale::kLog
-                                   ? s_nat / fit[k].NaturalPerUnit()
-                                   : s_nat / (fit[k].upper - fit[k].lower);
+                                   ? s_final / fit[k].NaturalPerUnit()
+                                   : s_final / (fit[k].upper - fit[k].lower);
     if (stencil_failed) {
       p.identifiable = false;
       p.note = "an evaluation of the Hessian stencil found no equilibrium";
-    } else if (!pd) {
+    } else if (!pd && !p.profiled) {
       p.identifiable = false;
       p.note = "the error is flat or not convex here (Hessian not positive definite)";
     } else if (range_sigma > 0.5) {
@@ -1073,6 +1194,17 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     } else if (fit[k].scale == ParameterScale::kLog && p.relative_sigma > 0.5) {
       p.identifiable = false;
       p.note = "relative uncertainty above 50 %";
+    } else if (k == i_nu && np.computed) {
+      if (np.extent() > kPoissonValley) {
+        p.identifiable = false;
+        char range[96];
+        std::snprintf(range, sizeof range, "[%.3f%s, %.3f%s] (%.2f wide", np.low,
+                      np.low_open ? " or below" : "", np.high, np.high_open ? " or above" : "",
+                      np.extent());
+        p.note = StrCat("the profile of e along nu stays within its 95 % threshold for nu in ",
+                        range, ", more than ", kPoissonValley,
+                        "): the recording leaves a valley along nu");
+      }
     } else if (fit[k].path.ends_with(".poissonRatio") &&
                p.interval_high - p.interval_low > kPoissonValley) {
       p.identifiable = false;
@@ -1216,6 +1348,9 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
                       {"systematic", finite_or_null(p.systematic)},
                       {"interval_95", json::array({p.interval_low, p.interval_high})},
                       {"identifiable", p.identifiable},
+                      {"profiled", p.profiled},
+                      {"profile_interval_95",
+                       p.profiled ? json::array({p.profile_low, p.profile_high}) : json(nullptr)},
                       {"at_bound", p.at_bound},
                       {"note", p.note},
                       {"lower", p.parameter.lower},
@@ -1316,6 +1451,32 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
       {"total", "sigma = sqrt(max(sigma_noise, sigma_blocks)^2 + systematic^2) in natural "
                 "coordinates; interval_95 = value -+ 1.96 sigma (log: value exp(-+1.96 "
                 "sigma)), inside the bounds"}};
+  if (r.nu_profile.computed) {
+    const NuProfile& np = r.nu_profile;
+    json pts = json::array();
+    for (const auto& pt : np.points)
+      pts.push_back({{"nu", pt.nu}, {"error_m2", pt.error}, {"young_modulus", pt.young}});
+    json checks = json::array();
+    for (const auto& c : np.checks)
+      checks.push_back({{"nu", c.nu},
+                        {"young_modulus", c.young},
+                        {"model_error_m2", c.model_error},
+                        {"real_error_m2", finite_or_null(c.real_error)}});
+    j["profile_nu"] = {
+        {"definition", "e_p(nu) = min over E of e(E, nu), the other fitted fields at the optimum"},
+        {"optimum_error_m2", np.optimum_error},
+        {"threshold_m2", np.threshold},
+        {"interval_95", json::array({np.low, np.high})},
+        {"open", json::array({np.low_open, np.high_open})},
+        {"extent", np.extent()},
+        {"valley", np.extent() > kPoissonValley},
+        {"nodes", np.nodes},
+        {"solves", np.solves},
+        {"model_evaluations", np.model_evaluations},
+        {"note", np.note},
+        {"checks", checks},
+        {"points", pts}};
+  }
   j["search"] = r.search == SearchMethod::kLinearisedModel ? "linearised" : "nelder-mead";
   j["model_evaluations"] = r.model_evaluations;
   j["search_converged"] = r.search_converged;
@@ -1340,6 +1501,7 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
   trace.Commit();
   WriteConvergencePlot(r.optimizer.trace, static_cast<int>(r.optimizer.starts.size()),
                        dir / "convergence.png");
+  if (r.nu_profile.computed) WriteProfilePlot(r.nu_profile, dir / "profile-nu.png");
   if (!r.complete) {  // no shapes at an optimum to draw or hand over
     core::WriteFileAtomically((dir / "result.json").string(), j.dump(1) + "\n");
     return;

@@ -69,11 +69,15 @@ TEST(CalibrateCommand, WritesEveryOutput) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("object/fem.youngModulus"), std::string::npos) << r.output;
   for (const char* f : {"result.json", "trace.csv", "convergence.png", "calibrated.xml",
-                        "frame-press-1.png", "residuals-press-1.csv"})
+                        "frame-press-1.png", "residuals-press-1.csv", "profile-nu.png"})
     EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  EXPECT_NE(r.output.find("profile along nu (profile-nu.png): within the 95 % threshold"),
+            std::string::npos)
+      << r.output;
   std::ifstream in(out / "result.json");
   const auto j = nlohmann::json::parse(in);
   EXPECT_TRUE(j["complete"].get<bool>());
+  EXPECT_GE(j["profile_nu"]["points"].size(), 3u);
   EXPECT_FALSE(j.contains("stopped_by"));
   EXPECT_EQ(j["parameters"].size(), 2u);
   EXPECT_GT(j["evaluations"].get<int>(), 12);  // the start, the Hessian and the optimum again

@@ -140,17 +140,50 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   }
   EXPECT_NEAR(r.optimizer.trace.back().best, r.optimizer.value, 1e-18);
 
+  // The profile along nu: least at the optimum, narrow (nu identifiable), and, the error being
+  // smooth and near quadratic without noise, giving back the Hessian's statistical interval;
+  // the modelled errors at the points beside the crossings are those of the equilibria there
+  // to a tenth of their height above the optimum.
+  const NuProfile& np = r.nu_profile;
+  ASSERT_TRUE(np.computed);
+  ASSERT_GE(np.points.size(), 3u);
+  for (std::size_t k = 1; k < np.points.size(); ++k) {
+    EXPECT_GT(np.points[k].nu, np.points[k - 1].nu);
+    EXPECT_GE(np.points[k].error, np.optimum_error * (1 - 1e-9));
+  }
+  EXPECT_LT(np.low, r.parameters[1].value);
+  EXPECT_GT(np.high, r.parameters[1].value);
+  EXPECT_LT(np.extent(), kNuValleyWidth);
+  const double hessian_width = 2 * 1.96 * r.parameters[1].sigma_statistical;
+  EXPECT_GT(np.extent(), 0.7 * hessian_width);
+  EXPECT_LT(np.extent(), 1.4 * hessian_width);
+  EXPECT_FALSE(np.low_open || np.high_open);
+  ASSERT_FALSE(np.checks.empty());
+  for (const auto& c : np.checks)
+    EXPECT_NEAR(c.real_error, c.model_error, 0.1 * (c.real_error - np.optimum_error));
+  EXPECT_TRUE(r.parameters[1].profiled);
+  EXPECT_NEAR(r.parameters[1].profile_low, np.low, 1e-15);
+  EXPECT_LE(r.parameters[1].interval_low, np.low);
+  EXPECT_GE(r.parameters[1].interval_high, np.high);
+  EXPECT_LT(r.parameters[0].profile_low, r.parameters[0].value);
+  EXPECT_GT(r.parameters[0].profile_high, r.parameters[0].value);
+
   // Outputs.
   const auto out = dir / "out";
   WriteCalibrationOutputs(rec, o, r, out, true);
   for (const char* f : {"result.json", "trace.csv", "convergence.png", "calibrated.xml",
-                        "frame-press-1.png", "frame-press-2.png", "residuals-press-1.csv"})
+                        "frame-press-1.png", "frame-press-2.png", "residuals-press-1.csv",
+                        "profile-nu.png"})
     EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
   std::ifstream in(out / "result.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["parameters"][0]["field"], "object/fem.youngModulus");
   EXPECT_NEAR(j["parameters"][0]["value"].get<double>(), r.parameters[0].value, 1e-9);
   EXPECT_EQ(j["frames"].size(), 2u);
+  ASSERT_TRUE(j.contains("profile_nu"));
+  EXPECT_EQ(j["profile_nu"]["points"].size(), np.points.size());
+  EXPECT_FALSE(j["profile_nu"]["valley"].get<bool>());
+  EXPECT_TRUE(j["parameters"][1]["profiled"].get<bool>());
   // Every frame factorises at its first solve; the warm solves reuse the factor mostly.
   EXPECT_GE(r.factorizations, 2);
   EXPECT_LT(r.factorizations, r.newton_iterations);
@@ -236,13 +269,15 @@ TEST(Calibrate, TheQuadraticFitByTheLinearisedSearchRecoversTheTruthAndItsShift)
 
 // With independent noise on a recording the model reproduces exactly, brute force over noise
 // seeds (six recordings that differ only in their noise) against the reported sigmas: the
-// statistical sigma must not be smaller than the real scatter (for either parameter), and the
-// block sandwich must predict the scatter of E. (It underestimates that of nu several times,
-// docs/calibration.md "Known limitations": hence the larger of the two is reported.)
+// statistical sigma and the total one from the profile along nu must not be smaller than the
+// real scatter (for either parameter), and the block sandwich must predict the scatter of E.
+// (It underestimates that of nu several times, docs/calibration.md "Known limitations": hence
+// the larger of the two is reported.)
 TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
   if (std::getenv("PLIANT_SLOW_TESTS") == nullptr) GTEST_SKIP() << "set PLIANT_SLOW_TESTS=1";
   constexpr int kSeeds = 6;
-  std::vector<double> values[2], sigmas[2], noise_sigmas[2], statistical_sigmas[2];
+  std::vector<double> values[2], sigmas[2], noise_sigmas[2], statistical_sigmas[2],
+      total_sigmas[2];
   for (int seed = 0; seed < kSeeds; ++seed) {
     Truth truth;
     truth.noise = 1e-3;
@@ -263,7 +298,9 @@ TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
                   1e-12 * p.sigma_statistical);
       EXPECT_LT(birge, 1.2);  // an exact model: the residual is the noise
       EXPECT_TRUE(std::isnan(p.systematic));  // linear elements: no finer model
-      EXPECT_DOUBLE_EQ(p.sigma, p.sigma_statistical);
+      // The total comes from the profile along nu (no systematic here).
+      EXPECT_TRUE(p.profiled);
+      total_sigmas[k].push_back(p.sigma);
       values[k].push_back(p.value);
       sigmas[k].push_back(p.sigma_blocks);
       noise_sigmas[k].push_back(p.sigma_noise);
@@ -283,6 +320,10 @@ TEST(Calibrate, TheBlockSandwichPredictsTheScatterOverNoiseSeeds) {
     for (double s : statistical_sigmas[k]) statistical += s / kSeeds;
     // Six samples: the sample sd is within [0.45, 1.6] of the true one at 95 %.
     EXPECT_LT(std::sqrt(var) / statistical, 1.6) << "parameter " << k;
+    double total = 0;
+    for (double s : total_sigmas[k]) total += s / kSeeds;
+    std::printf("parameter %d: mean sigma from the profile %.4g\n", k, total);
+    EXPECT_LT(std::sqrt(var) / total, 1.6) << "parameter " << k;
     if (k == 0) {
       EXPECT_GT(ratio, 0.4);
       EXPECT_LT(ratio, 2.0);

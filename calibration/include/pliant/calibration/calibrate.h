@@ -17,9 +17,13 @@
 //     of noise sigma, N e / (2 sigma^2) is the negative log-likelihood; e / (1 + alpha) is
 //     that mean (both terms weighted), so
 //         Cov = sigma^2 / N (H / (2 (1 + alpha)))^-1,    N = sum over frames of n_XV,
-//     a lower bound (the residuals are not independent and the model is not exact). A
+//     a lower bound (the residuals are not independent and the model is not exact), widened
+//     by a sandwich over spatial blocks, the Birge ratio and the discretisation estimate. A
 //     parameter is flagged not identifiable when H is not positive definite along it, its
-//     1-sigma interval exceeds half its range, or its relative sigma exceeds 50 %.
+//     1-sigma interval exceeds half its range, or its relative sigma exceeds 50 %;
+//  7. the profile of e along nu (profile.h): nu is not identifiable when it stays within its
+//     95 % threshold over more than kNuValleyWidth of nu, and the intervals of E and nu come
+//     from it.
 #pragma once
 
 #include <Eigen/Core>
@@ -34,10 +38,15 @@
 #include "pliant/calibration/linearised_search.h"
 #include "pliant/calibration/nelder_mead.h"
 #include "pliant/calibration/press_simulation.h"
+#include "pliant/calibration/profile.h"
 #include "pliant/calibration/recording.h"
 #include "pliant/calibration/residuals.h"
 
 namespace pliant::calibration {
+
+/// A Poisson ratio whose profile stays within its 95 % threshold over a wider range of nu (or,
+/// without a profile, whose 95 % interval is wider) is called not identifiable.
+inline constexpr double kNuValleyWidth = 0.15;
 
 enum class AlignmentRefinementMode { kNone, kUnobserved, kAll };
 
@@ -106,6 +115,11 @@ struct CalibrationOptions {
   /// core. The result does not depend on it.
   int threads = 0;
   double hessian_step = 0.01;        ///< unit-cube step of the finite-difference Hessian
+  /// With a fitted log `*.youngModulus` and linear `*.poissonRatio`: the profile of e along nu
+  /// at the optimum (profile.h), which decides whether nu is identifiable and gives the
+  /// statistical part of both intervals. CalibrateQuadratic's linear stage skips it.
+  bool profile_nu = true;
+  ProfileOptions profile;  ///< its stop is optimizer.stop
   std::function<void(const std::string&)> log;  ///< progress lines (may be empty)
   std::function<void(int, int, double, double)> on_evaluation;  ///< see nelder_mead.h
 };
@@ -137,6 +151,11 @@ struct ParameterFit {
   /// tetrahedra on the same mesh), used as a 1-sigma systematic; NaN: not estimated.
   double systematic = std::numeric_limits<double>::quiet_NaN();
   double interval_low = 0, interval_high = 0;  ///< 95 % interval of sigma, inside the bounds
+  /// The statistical 95 % interval from the profile along nu (CalibrationResult::nu_profile):
+  /// for nu where the profile crosses its threshold, for E the E along the valley there; the
+  /// total interval adds the systematic to each side in quadrature. false: from sigma alone.
+  bool profiled = false;
+  double profile_low = 0, profile_high = 0;
   bool identifiable = true;
   bool at_bound = false;
   std::string note;
@@ -183,6 +202,11 @@ struct CalibrationResult {
   /// b's share of e (a cell of a 3 x 3 x 3 grid over the mesh's box, all frames), b blocks.
   Eigen::MatrixXd covariance_blocks;
   int blocks = 0;              ///< blocks with residuals
+  /// The profile of e along nu (computed = false without one: see CalibrationOptions::profile_nu).
+  /// Its threshold is e* + 3.84 kappa, kappa = sigma^2 (1 + alpha) / N times the ratio of the
+  /// statistical to the depth-noise variance of nu, so that a quadratic valley gives back the
+  /// interval of sigma_statistical.
+  NuProfile nu_profile;
   int residual_count = 0;      ///< N of the covariance formula
   std::vector<std::string> warnings;
   /// false: stopped (CalibrationOptions::optimizer.stop) before the end. `parameters` then hold
