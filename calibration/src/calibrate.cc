@@ -1021,6 +1021,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   const double birge =
       result.noise_sigma > 0 ? std::max(1.0, result.rms_residual / result.noise_sigma) : 1.0;
   double profile_kappa = 0;  // the threshold's scale (step 6b)
+  Eigen::VectorXd u_final = u_best;  // the profile may find a lower point
   if (options.profile_nu && i_nu >= 0 && i_young >= 0 && result.residual_count > 0 &&
       result.error < kHuge && !(stop != nullptr && stop->load())) {
     const double s_noise = std::sqrt(std::max(0.0, result.covariance(i_nu, i_nu)));
@@ -1057,22 +1058,41 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
                         Seconds(t_profile), " s; within the 95 % threshold for nu in [",
                         np.low, np.low_open ? " (open)" : "", ", ", np.high,
                         np.high_open ? " (open)" : "", "]", np.note.empty() ? "" : ": ", np.note));
-    if (np.least_error < np.optimum_error)
-      result.warnings.push_back(StrCat(
-          "the profile along nu found a lower error (", np.least_error, " m^2 at nu = ",
-          np.least_nu, ") than the fit's optimum (", np.optimum_error,
-          " m^2): the search stopped short of the valley's floor; the intervals are the "
-          "profile's"));
     for (const auto& c : np.checks)
       Log(options, StrCat("  check at nu = ", c.nu, ", E = ", c.young, ": e - e* = ",
                           c.model_error - np.optimum_error, " modelled, ",
                           c.real_error - np.optimum_error, " solved (threshold ",
                           np.threshold - np.optimum_error, ")"));
     if (stop != nullptr && stop->load()) return stopped();
-    last_sims = sims;
-    last_res = res;
-    last_vis = vis;
-    last_loose = loose;
+    // Where the profile found a lower error than the search (which stops short in a rough
+    // valley), its least point, solved, is the optimum if its real error is lower too.
+    bool moved = false;
+    if (np.least_error < np.optimum_error) {
+      Eigen::VectorXd u = u_best;
+      u[i_young] = fit[i_young].ToUnit(np.least_young);
+      u[i_nu] = fit[i_nu].ToUnit(np.least_nu);
+      ++evaluations;
+      const double e = solve_shapes(u, nullptr).error;
+      moved = e < result.error;
+      result.warnings.push_back(StrCat(
+          "the profile along nu found a lower error than the search (", np.least_error,
+          " m^2 modelled at nu = ", np.least_nu, ", E = ", np.least_young, " Pa, against ",
+          np.optimum_error, " m^2): ",
+          moved ? StrCat("solved there, e = ", e, " m^2, it is the optimum")
+                : StrCat("solved there, e = ", e, " m^2 is not lower: the optimum stays")));
+      Log(options, result.warnings.back());
+      if (moved) {
+        u_final = u;
+        result.error = e;
+        result.rms_residual = std::sqrt(std::max(0.0, e) / (1 + options.alpha));
+      }
+    }
+    if (!moved) {
+      last_sims = sims;
+      last_res = res;
+      last_vis = vis;
+      last_loose = loose;
+    }
     result.evaluations = evaluations;
   }
   // The E along the valley where the profile crosses `nu` (interpolated between its points).
@@ -1088,7 +1108,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
   for (int k = 0; k < dim; ++k) {
     ParameterFit p;
     p.parameter = fit[k];
-    p.value = fit[k].FromUnit(u_best[k]);
+    p.value = fit[k].FromUnit(u_final[k]);
     const bool log = fit[k].scale == ParameterScale::kLog;
     auto units = [&](double s_nat) { return log ? s_nat * p.value : s_nat; };
     const double s_noise = std::sqrt(std::max(0.0, result.covariance(k, k)));
@@ -1174,7 +1194,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     // coordinate outside the box (the error still falls towards the bound).
     const double near = std::max(1e-3, 2 * options.optimizer.xtol_abs);
     const double model_min = hu(k, k) > 0 ? c[k] - gu[k] / hu(k, k) : c[k];
-    p.at_bound = u_best[k] < near || u_best[k] > 1 - near ||
+    p.at_bound = u_final[k] < near || u_final[k] > 1 - near ||
                  (hu(k, k) > 0 && (model_min < 0 || model_min > 1));
     // A profiled parameter's sigma is the profile's (the Hessian's curvature at the optimum
     // does not decide it: on a rough error it can be indefinite where the valley is not).

@@ -185,6 +185,7 @@ NuProfile ProfileAlongNu(
     if (p.points[k].error < p.points[centre].error) centre = k;
   p.least_error = p.points[centre].error;
   p.least_nu = p.points[centre].nu;
+  p.least_young = p.points[centre].young;
   p.threshold = p.least_error + increment;
   // A side that ended open (at a bound, or where a node found no equilibrium) stays open only
   // if its last point is within the threshold.

@@ -132,6 +132,33 @@ TEST(NuProfile, EqualsTheClosedFormAndCrossesWhereItDoes) {
   for (const auto& c : r.checks) EXPECT_NEAR(c.real_error, c.model_error, 1e-12);
 }
 
+TEST(NuProfile, AnOptimumShortOfTheFloorIsFoundLowerAndTheIntervalIsAroundTheFloor) {
+  Problem p = QuadraticProblem(5000, 0.3, 2e-3);
+  const double floor = ArgminProfile(p, 0.0, 0.49);
+  double e_floor = 0;
+  p.Profile(floor, &e_floor);
+  // The caller's optimum 0.06 off the floor, at the E that is best there.
+  const double start = floor + 0.06;
+  double e_start = 0;
+  p.Profile(start, &e_start);
+  ProfileOptions o;
+  o.grid_step = 0.01;
+  o.tolerance = 1e-7;
+  const double increment = 0.2 * (p.Profile(start) - p.Profile(floor));
+  const NuProfile r = ProfileAlongNu(p.Solver(), p.ShapeError(), {p.rest},
+                                     Optimum(p, e_start, start), e_start, start, 100, 1e7, 0.0,
+                                     0.49, increment, o);
+  EXPECT_LT(r.least_error, r.optimum_error);
+  EXPECT_NEAR(r.least_nu, floor, 0.01 / 2 + 1e-12);  // the grid point nearest the floor
+  double young = 0;
+  p.Profile(r.least_nu, &young);
+  EXPECT_NEAR(r.least_young / young, 1.0, 1e-5);
+  EXPECT_NEAR(r.threshold, r.least_error + increment, 1e-15);
+  EXPECT_LT(r.low, floor);
+  EXPECT_GT(r.high, floor);
+  EXPECT_LT(r.high, start);  // the caller's optimum is above the threshold
+}
+
 TEST(NuProfile, AValleyWhereEveryNuIsMatchedByAnEIsOpenOnBothSides) {
   // a(nu) = (1 + nu) c: any nu is undone by E = E0 (1 + nu) / (1 + nu0); the profile is flat.
   Problem p;

@@ -70,7 +70,7 @@ struct NuProfile {
   double optimum_error = 0;          ///< e*, the caller's optimum
   /// The least error along the profile and its nu: below e* when the search stopped short
   /// of the valley's floor (the threshold and the crossings are then taken from it).
-  double least_error = 0, least_nu = 0;
+  double least_error = 0, least_nu = 0, least_young = 0;
   double threshold = 0;              ///< least_error + the caller's 95 % increment
   /// Where the profile crosses the threshold on either side (linear interpolation between
   /// points), or the last point reached when a side ends without crossing it.
