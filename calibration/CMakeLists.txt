@@ -13,10 +13,10 @@ pliant_add_module(NAME calibration SOURCES ${calibration_sources}
   PRIVATE_DEPS NLopt::nlopt nlohmann_json::nlohmann_json Boost::headers ${PCL_LIBRARIES})
 target_include_directories(pliant_calibration SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pliant_calibration PRIVATE ${PCL_DEFINITIONS})
-# OpenCV (core, imgproc) only in src/plot_opencv.cc: the convergence plot.
-find_package(OpenCV REQUIRED COMPONENTS core imgproc)
-target_link_libraries(pliant_calibration PRIVATE opencv_core opencv_imgproc)
-target_include_directories(pliant_calibration SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+# PLplot (its Cairo memory device) only in src/plot_plplot.cc: the calibration's plots.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PLPLOT REQUIRED IMPORTED_TARGET plplot)
+target_link_libraries(pliant_calibration PRIVATE PkgConfig::PLPLOT)
 if(BUILD_TESTING)
   pliant_add_module_tests(MODULE calibration LIBS nlohmann_json::nlohmann_json)
   # CalculiX controls (test support, never installed): recordings whose truth CalculiX computes

@@ -15,6 +15,8 @@ PACKAGES=(
   libassimp-dev libfcl-dev libccd-dev libnanoflann-dev libgmsh-dev gmsh
   # perception
   libopencv-dev libpcl-dev
+  # plots
+  libplplot-dev plplot-driver-cairo
   # robotics
   liburdfdom-dev
   # rendering

@@ -1519,7 +1519,9 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     csv << "\n";
   }
   trace.Commit();
-  WriteConvergencePlot(r.optimizer.trace, static_cast<int>(r.optimizer.starts.size()),
+  std::vector<FitParameter> fitted;
+  for (const auto& p : r.parameters) fitted.push_back(p.parameter);
+  WriteConvergencePlot(r.optimizer.trace, fitted, static_cast<int>(r.optimizer.starts.size()),
                        dir / "convergence.png");
   if (r.nu_profile.computed) WriteProfilePlot(r.nu_profile, dir / "profile-nu.png");
   if (!r.complete) {  // no shapes at an optimum to draw or hand over

@@ -18,6 +18,8 @@
 #include "pliant/fem/mesh_topology.h"
 #include "pliant/fem/regular_grid.h"
 #include "pliant/render/camera.h"
+#include "pliant/render/image.h"
+#include "pliant/render/image_io.h"
 
 namespace pliant::calibration {
 namespace {
@@ -175,6 +177,22 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
                         "frame-press-1.png", "frame-press-2.png", "residuals-press-1.csv",
                         "profile-nu.png"})
     EXPECT_TRUE(std::filesystem::is_regular_file(out / f)) << f;
+  // The plots are pictures with something drawn on them: a panel per fitted field and the
+  // error (Fig. 3), and the profile's two panels.
+  for (const char* f : {"convergence.png", "profile-nu.png"}) {
+    const render::Image8 png = render::ReadPng((out / f).string());
+    EXPECT_EQ(png.width, 1000) << f;
+    EXPECT_GE(png.height, 700) << f;
+    int dark = 0, coloured = 0;
+    for (int y = 0; y < png.height; ++y)
+      for (int x = 0; x < png.width; ++x) {
+        const std::uint8_t* p = png.at(x, y);
+        dark += p[0] < 80 && p[1] < 80 && p[2] < 80;
+        coloured += std::abs(int(p[0]) - int(p[2])) > 60;
+      }
+    EXPECT_GT(dark, 2000) << f;      // axes and labels
+    EXPECT_GT(coloured, 300) << f;   // the curves
+  }
   std::ifstream in(out / "result.json");
   const nlohmann::json j = nlohmann::json::parse(in);
   EXPECT_EQ(j["parameters"][0]["field"], "object/fem.youngModulus");

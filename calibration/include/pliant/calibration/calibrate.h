@@ -254,9 +254,11 @@ Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
                     const std::vector<fem::Triangle>& triangles, const std::vector<bool>& vertices,
                     int count, unsigned seed = 1);
 
-/// The convergence plot (the paper's Fig. 3): best, intermediate and worst simplex values per
-/// iteration for each start, log scale (calibration/src/plot_opencv.cc).
-void WriteConvergencePlot(const std::vector<SimplexTraceRow>& trace, int starts,
+/// The convergence plot (the paper's Fig. 3): one panel per fitted field (its value at the
+/// best vertex per iteration, one line per start; log axis for log parameters), and e of the
+/// best, intermediate and worst vertices on a log axis (calibration/src/plot_plplot.cc).
+void WriteConvergencePlot(const std::vector<SimplexTraceRow>& trace,
+                          const std::vector<FitParameter>& parameters, int starts,
                           const std::filesystem::path& png);
 
 }  // namespace pliant::calibration

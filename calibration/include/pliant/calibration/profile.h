@@ -103,8 +103,8 @@ NuProfile ProfileAlongNu(const ProfileSolve& solve,
                          double nu_lower, double nu_upper, double increment,
                          const ProfileOptions& options = {});
 
-/// The profile as a picture: e_p(nu) - e* with the threshold and the solved nodes, and the E
-/// along the valley below it (calibration/src/plot_opencv.cc).
+/// The profile as a picture: e_p(nu) - e_min with the threshold, the 95 % interval and the
+/// solved nodes, and the E along the valley below it (calibration/src/plot_plplot.cc).
 void WriteProfilePlot(const NuProfile& profile, const std::filesystem::path& png);
 
 }  // namespace pliant::calibration
