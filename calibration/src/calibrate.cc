@@ -1030,7 +1030,6 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     if (std::isfinite(s_noise) && s_noise > 0 && std::isfinite(s_blocks))
       ratio *= std::max(1.0, (s_blocks / s_noise) * (s_blocks / s_noise));
     profile_kappa = sigma2 * (1 + options.alpha) / result.residual_count * ratio;
-    const double kappa = profile_kappa;
     const auto sims = last_sims;
     const auto res = last_res;
     const auto vis = last_vis, loose = last_loose;
@@ -1051,7 +1050,7 @@ CalibrationResult Calibrate(const Recording& rec, const CalibrationOptions& opti
     result.nu_profile = ProfileAlongNu(
         solve, shape_error, rest_shapes, optimum, fit[i_young].FromUnit(u_best[i_young]),
         fit[i_nu].FromUnit(u_best[i_nu]), fit[i_young].lower, fit[i_young].upper,
-        fit[i_nu].lower, fit[i_nu].upper, 3.84 * kappa, po);
+        fit[i_nu].lower, fit[i_nu].upper, 3.84 * profile_kappa, po);
     const NuProfile& np = result.nu_profile;
     Log(options, StrCat("profile along nu: ", np.points.size(), " points, ", np.solves,
                         " solves, ", np.model_evaluations, " model evaluations, ",
@@ -1485,6 +1484,9 @@ void WriteCalibrationOutputs(const Recording& rec, const CalibrationOptions& opt
     j["profile_nu"] = {
         {"definition", "e_p(nu) = min over E of e(E, nu), the other fitted fields at the optimum"},
         {"optimum_error_m2", np.optimum_error},
+        {"least", {{"error_m2", np.least_error},
+                   {"nu", np.least_nu},
+                   {"young_modulus", np.least_young}}},
         {"threshold_m2", np.threshold},
         {"interval_95", json::array({np.low, np.high})},
         {"open", json::array({np.low_open, np.high_open})},

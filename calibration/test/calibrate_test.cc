@@ -201,6 +201,7 @@ TEST(Calibrate, RecoversTheParametersOfTheTemplateExactly) {
   ASSERT_TRUE(j.contains("profile_nu"));
   EXPECT_EQ(j["profile_nu"]["points"].size(), np.points.size());
   EXPECT_FALSE(j["profile_nu"]["valley"].get<bool>());
+  EXPECT_NEAR(j["profile_nu"]["least"]["nu"].get<double>(), np.least_nu, 1e-12);
   EXPECT_TRUE(j["parameters"][1]["profiled"].get<bool>());
   // Every frame factorises at its first solve; the warm solves reuse the factor mostly.
   EXPECT_GE(r.factorizations, 2);
