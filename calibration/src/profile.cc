@@ -175,8 +175,8 @@ NuProfile ProfileAlongNu(
   for (const auto& n : nodes) p.nodes.push_back(n.nu);
   std::sort(p.nodes.begin(), p.nodes.end());
 
-  // The crossings: the first point above the threshold on either side of the optimum, found
-  // by linear interpolation of sqrt(e_p - e*) between it and the point before (exact for a
+  // The crossings: the first point above the threshold on either side of the least point,
+  // found by linear interpolation of sqrt(e_p - e_min) between it and the point before (exact for a
   // quadratic valley, whose root grows linearly with the distance from the optimum: a linear
   // interpolation of e_p itself would put the crossing too near when the first point is
   // already above the threshold).
@@ -187,26 +187,26 @@ NuProfile ProfileAlongNu(
   p.least_nu = p.points[centre].nu;
   p.least_young = p.points[centre].young;
   p.threshold = p.least_error + increment;
-  // A side that ended open (at a bound, or where a node found no equilibrium) stays open only
-  // if its last point is within the threshold.
-  p.low_open = p.low_open && p.points.front().error <= p.threshold;
-  p.high_open = p.high_open && p.points.back().error <= p.threshold;
   auto root = [&](double e) { return std::sqrt(std::max(0.0, e - p.least_error)); };
   std::size_t last_in[2] = {0, 0};  // the point before each crossing
-  auto crossing = [&](int step, bool open) {
+  // A side is open when its walk ended at a bound or a node without equilibrium (`open`) and
+  // every point from the least one to its end is within the threshold.
+  auto crossing = [&](int step, bool* open) {
     int i = centre;
     while (i + step >= 0 && i + step < static_cast<int>(p.points.size()) &&
            p.points[i + step].error <= p.threshold)
       i += step;
     last_in[step > 0] = static_cast<std::size_t>(i);
     const int j = i + step;
-    if (open || j < 0 || j >= static_cast<int>(p.points.size())) return p.points[i].nu;
+    const bool reached_end = j < 0 || j >= static_cast<int>(p.points.size());
+    *open = *open && reached_end;
+    if (reached_end) return p.points[i].nu;
     const ProfilePoint &in = p.points[i], &out = p.points[j];
     const double t = (root(p.threshold) - root(in.error)) / (root(out.error) - root(in.error));
     return in.nu + std::clamp(t, 0.0, 1.0) * (out.nu - in.nu);
   };
-  p.low = crossing(-1, p.low_open);
-  p.high = crossing(1, p.high_open);
+  p.low = crossing(-1, &p.low_open);
+  p.high = crossing(1, &p.high_open);
   if (options.check) {
     // On each side, the nearer to the crossing of the two points around it (not the optimum).
     std::vector<std::size_t> at;

@@ -255,8 +255,9 @@ Cloud SampleSurface(const std::vector<Eigen::Vector3d>& x,
                     int count, unsigned seed = 1);
 
 /// The convergence plot (the paper's Fig. 3): one panel per fitted field (its value at the
-/// best vertex per iteration, one line per start; log axis for log parameters), and e of the
-/// best, intermediate and worst vertices on a log axis (calibration/src/plot_plplot.cc).
+/// best vertex per iteration, one line per start) and one of e at the best, intermediate and
+/// worst vertices, each on a log axis when its values span more than a decade
+/// (calibration/src/plot_plplot.cc).
 void WriteConvergencePlot(const std::vector<SimplexTraceRow>& trace,
                           const std::vector<FitParameter>& parameters, int starts,
                           const std::filesystem::path& png);
