@@ -1,0 +1,119 @@
+// The inverse problem with unilateral contacts: force-controlled fingertips (the QP's lambda_a,
+// inverse_qp.h) while the object touches rigid shapes that can only push (a table, the palm)
+// through Lagrange rows of the same problem [Coevoet et al., "Optimization-based inverse model
+// of soft robots with contact handling", IEEE RA-L 2017; Ficuciello et al. 2018, Sec. VI].
+//
+// Unknowns lambda = (lambda_a, lambda_c): na actuator forces and nc normal contact forces. One
+// linearisation (compliance.h, the contact rows among the right-hand sides) gives
+//
+//   delta_e = W_ea lambda_a + W_ec lambda_c + e_free        (effectors, m)
+//   delta_a = W_aa lambda_a + W_ac lambda_c + a_free        (actuator strokes, m)
+//   g       = W_ca lambda_a + W_cc lambda_c + g_free        (contact gaps, m)
+//
+// and the problem is a QP with complementarity constraints (an MPCC):
+//
+//   minimise 1/2 |delta_e - p_des|_Q^2 + epsilon/2 lambda_a^T W_aa lambda_a
+//   s.t.     the actuator force and stroke limits of inverse_qp.h,
+//            0 <= lambda_c  complementary to  g >= 0.
+//
+// Solved by an outer iteration over the contact set S around the active-set QpSolver: for a
+// guess S of touching rows, the QP(S) with
+//   c in S:      lambda_c >= 0  and  g_c = 0   (the table pushes as much as needed)
+//   c not in S:  lambda_c = 0   and  g_c >= 0  (no force, no penetration)
+// whose solution satisfies the complementarity conditions by construction. Then S changes where
+// the QP's multipliers show that the other branch is better (strong stationarity fails):
+//   c in S with lambda_c = 0 whose row multiplier wants g_c > 0    -> leaves S (separates);
+//   c not in S with g_c = 0 whose bound multiplier wants lambda_c > 0 -> enters S (pushes).
+// Both moves keep the current point feasible for the new QP(S'), and the dropped constraint's
+// wrong-signed multiplier gives a descent direction, so the objective strictly decreases from
+// one S to the next and no S repeats: the iteration ends, in finitely many rounds, at a point
+// where no flip of a contact state improves (a strongly stationary point of the MPCC, the
+// claim that can be made: an MPCC's global optimum is not found by local steps). A cap on the
+// rounds reports `contact_not_converged` with the last (complementary) point.
+//
+// The first guess: the solution of the contact LCP under the previous actuator forces
+// (projected Gauss-Seidel, contact_pgs.h), so that QP(S) is feasible at lambda_a_prev, or the
+// caller's set (the previous tick's S on the same linearisation).
+#pragma once
+
+#include <Eigen/Core>
+#include <string_view>
+#include <vector>
+
+#include "pliant/inverse/inverse_qp.h"
+#include "pliant/inverse/qp.h"
+
+namespace pliant::inverse {
+
+/// The contact part of one linearisation: rows c of the unilateral contacts.
+struct ContactBlocks {
+  Eigen::MatrixXd w_cc;      ///< nc x nc (m/N), symmetric positive semidefinite
+  Eigen::MatrixXd w_ca;      ///< nc x na (m/N); W_ac = W_ca^T
+  Eigen::MatrixXd w_ec;      ///< ne x nc (m/N)
+  Eigen::VectorXd gap_free;  ///< nc, the gaps without actuator or contact force (m)
+
+  Eigen::Index size() const { return gap_free.size(); }
+};
+
+enum class ContactQpStatus {
+  kOptimal,              ///< QP(S) optimal and no contact state to flip
+  kInfeasibleRelaxed,    ///< the last QP(S) was infeasible (qp.h's elastic solution)
+  kNotConverged,         ///< the round cap was reached (the point is complementary)
+  kQpFailed,             ///< the QP returned unbounded, max_iterations or invalid_problem
+};
+/// "optimal", "infeasible_relaxed", "contact_not_converged", "qp_failed".
+std::string_view ContactQpStatusName(ContactQpStatus status);
+
+struct ContactQpOptions {
+  QpOptions qp;              ///< of each QP(S)
+  int max_rounds = 30;       ///< QP(S) solves
+  /// A force below this times max(1, |lambda|_inf) counts as zero (N).
+  double force_tolerance = 1e-9;
+  /// A multiplier below this times the QP's dual scale counts as zero.
+  double multiplier_tolerance = 1e-8;
+  int pgs_iterations = 2000;  ///< sweeps of the first guess's LCP
+};
+
+struct ContactQpResult {
+  ContactQpStatus status = ContactQpStatus::kQpFailed;
+  Eigen::VectorXd lambda_a;     ///< na (N)
+  Eigen::VectorXd lambda_c;     ///< nc (N), >= 0
+  Eigen::VectorXd gaps;         ///< nc, predicted g (m)
+  std::vector<char> touching;   ///< nc, the final S
+  QpResult qp;                  ///< of the last QP(S), x = (lambda_a, lambda_c)
+  int rounds = 0;               ///< QP(S) solves
+  int qp_iterations = 0;        ///< working-set changes over all rounds
+  double objective = 0;         ///< the MPCC's objective at the result
+  /// The largest complementarity violation (m): min(lambda_c, g) measured as a distance,
+  /// max(0, -g) for a separated row, |g| for a pushing one (ComplementarityResidual).
+  double complementarity = 0;
+  QpStatus last_qp_status = QpStatus::kInvalidProblem;
+};
+
+/// QP(S) above for the contact set `touching` (nc entries, non-zero: in S), into `problem`.
+/// The unknowns are (lambda_a, lambda_c); the rows are the na stroke rows then the nc gaps.
+void BuildInverseContactQp(const InverseQpInput& input, const ContactBlocks& contacts,
+                           const std::vector<char>& touching, QpProblem* problem);
+
+/// The linear prediction for (lambda_a, lambda_c): effectors and strokes as Predict, with the
+/// contact forces' share.
+void PredictWithContacts(const InverseQpInput& input, const ContactBlocks& contacts,
+                         const Eigen::VectorXd& lambda_a, const Eigen::VectorXd& lambda_c,
+                         InversePrediction* out);
+
+/// The first guess's contact set: the rows that push in the LCP of the contacts alone under
+/// the forces lambda_a (0 <= lambda_c _|_ W_cc lambda_c + W_ca lambda_a + g_free >= 0).
+std::vector<char> ContactSetUnder(const ContactBlocks& contacts, const Eigen::VectorXd& lambda_a,
+                                  int pgs_iterations, Eigen::VectorXd* lambda_c = nullptr);
+
+/// The outer contact-set iteration (see the top of the file), from `touching` (empty: the LCP
+/// under input.lambda_prev, or under zero forces without it). `qp` keeps its warm start.
+ContactQpResult SolveInverseContactQp(const InverseQpInput& input, const ContactBlocks& contacts,
+                                      std::vector<char> touching, QpSolver& qp,
+                                      const ContactQpOptions& options = {});
+
+/// The MPCC's objective 1/2 |delta_e - p_des|_Q^2 + epsilon/2 lambda_a^T W_aa lambda_a.
+double InverseContactObjective(const InverseQpInput& input, const ContactBlocks& contacts,
+                               const Eigen::VectorXd& lambda_a, const Eigen::VectorXd& lambda_c);
+
+}  // namespace pliant::inverse
