@@ -1,5 +1,6 @@
 #include "pliant/inverse/components.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -118,6 +119,13 @@ void TargetTrajectory::OnBeginStep(const core::StepContext& context) {
 
 void InverseFemSolver::Init() {
   fem::SoftBodySolverComponent::Init();
+  for (std::size_t i = 0; i < contacts.size(); ++i) {
+    const double mu = contacts[i]->ContactFriction();
+    PLIANT_CHECK_INPUT(mu == 0, contacts.location(), Describe(), ": contacts: ",
+                       dynamic_cast<core::Component*>(contacts[i])->Describe(),
+                       " has friction ", mu,
+                       "; the inverse problem's contact rows are frictionless (set friction=0)");
+  }
   if (dynamics.value() != InverseDynamics::implicitEuler) {
     for (const core::Field<double>* f : {&rayleighStiffness, &rayleighMass}) {
       PLIANT_CHECK_INPUT(!f->is_set(), f->location(), Describe(), ": ", f->name(),
@@ -194,6 +202,7 @@ void InverseFemSolver::BwdInit() {
   for (int i = 0; i < n; ++i) rest.segment<3>(3 * i) = mesh.points[i];
   actuator_rest_ = actuator_rows_.Evaluate(rest);
   base_loads_ = body_->point_forces();
+  for (UnilateralContactSource* c : contacts) c->AttachContacts(n, rest);
 
   fem::StaticNewtonOptions o;
   o.max_iterations = maxIterations.value();
@@ -220,6 +229,14 @@ void InverseFemSolver::Reset() {
   updates.set(0);
   linearizationError.set(0.0);
   euler_linearized_ = false;
+  for (UnilateralContactSource* c : contacts) c->ResetContactShapes(0.0);
+  contact_rows_ = {};
+  contact_source_.clear();
+  contact_offset_.resize(0);
+  snapshot_.contacts = {};
+  linearized_step_ = 0;
+  contactRows.set(0);
+  pushingContacts.set(0);
 }
 
 void InverseFemSolver::Solve(const core::StepContext& context) {
@@ -228,10 +245,15 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
     return;
   }
   command_.FetchIfNewer(&applied_, &command_seen_);
-  // Forward: the equilibrium under the base loads and the newest actuator forces.
+  // Forward: the equilibrium under the base loads, the newest actuator forces and the forces
+  // of the contact rows found at the last equilibrium.
+  const Eigen::VectorXd lambda_c = AppliedContactForces();
   std::vector<fem::PointForce> loads = base_loads_;
   for (int i = 0; i < actuator_rows_.size(); ++i)
     actuator_rows_.rows[i].AppendForces(applied_.lambda[i], loads);
+  const std::vector<fem::PointForce> actuated = loads;
+  for (int i = 0; i < held_rows_.size(); ++i)
+    if (lambda_c[i] != 0) held_rows_.rows[i].AppendForces(lambda_c[i], loads);
   body_->SetPointForces(std::move(loads));
   CopyStateIn();
   const fem::NewtonReport r = newton_->Solve(sim_);
@@ -247,9 +269,27 @@ void InverseFemSolver::Solve(const core::StepContext& context) {
     return;
   }
   MeasureEffectors();
-  // Linearise at the new equilibrium and publish.
-  const bool ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
-                                         &snapshot_.blocks);
+  const double end = context.time + context.dt;
+  bool ok = false;
+  if (contacts.size() == 0) {
+    // Linearise at the new equilibrium and publish.
+    ok = linearization_->Update(sim_.x, actuator_rows_, effector_rows_, applied_.lambda,
+                                &snapshot_.blocks);
+  } else {
+    ReportContacts(lambda_c, end);
+    // The contacts at the new equilibrium, linearised with the actuators. The free motion is
+    // the one without actuators and without contacts: the body carries the actuator forces
+    // and they are removed by lambda = (lambda_a, 0).
+    DetectContacts(sim_.x, end);
+    body_->SetPointForces(actuated);
+    ConstraintRows rows = actuator_rows_;
+    rows.rows.insert(rows.rows.end(), held_rows_.rows.begin(), held_rows_.rows.end());
+    Eigen::VectorXd lambda_all = Eigen::VectorXd::Zero(rows.size());
+    lambda_all.head(actuator_rows_.size()) = applied_.lambda;
+    ok = linearization_->Update(sim_.x, rows, effector_rows_, lambda_all, &all_blocks_);
+    if (ok) SplitBlocks(all_blocks_);
+    snapshot_.blocks.valid = ok;
+  }
   factorSeconds.set(linearization_->timings().factor_seconds);
   complianceSeconds.set(linearization_->timings().compliance_seconds);
   Publish(ok);
@@ -271,8 +311,10 @@ void InverseFemSolver::SolveImplicitEuler(const core::StepContext& context) {
   body_->SetPointForces(base_loads_);
   CopyStateIn();
   auto start = Clock::now();
+  const double end = context.time + context.dt;
   if (!euler_linearized_) {  // first update (or after Reset): linearise the current state
-    if (!euler_->Update(sim_, actuator_rows_, effector_rows_, &snapshot_.blocks)) {
+    linearized_step_ = 0;
+    if (!LinearizeEuler(end)) {
       Publish(false);
       return;
     }
@@ -280,7 +322,15 @@ void InverseFemSolver::SolveImplicitEuler(const core::StepContext& context) {
   // The step under the newest lambda, from the factor of the last update (no solve):
   // H x' = W lambda + delta_free exactly for the W the QP used (to round-off), so that the
   // linearisation error measures only a lambda computed on an older W (threaded loop).
-  euler_->Step(applied_.lambda, sim_);
+  if (contacts.size() == 0) {
+    euler_->Step(applied_.lambda, sim_);
+  } else {
+    const Eigen::VectorXd lambda_c = AppliedContactForces();
+    Eigen::VectorXd lambda_all(applied_.lambda.size() + lambda_c.size());
+    lambda_all << applied_.lambda, lambda_c;
+    euler_->Step(lambda_all, sim_);
+    ReportContacts(lambda_c, end);
+  }
   CopyStateOut();
   newtonSeconds.set(std::chrono::duration<double>(Clock::now() - start).count());
   newtonIterations.set(0);
@@ -288,12 +338,116 @@ void InverseFemSolver::SolveImplicitEuler(const core::StepContext& context) {
   MeasureEffectors();
   // Linearise the next step at the new state and publish.
   start = Clock::now();
-  const bool ok = euler_->Update(sim_, actuator_rows_, effector_rows_, &snapshot_.blocks);
+  const bool ok = LinearizeEuler(end + context.dt);
   snapshot_.blocks.lambda = applied_.lambda;  // the forces held so far (variation limits)
   factorSeconds.set(std::chrono::duration<double>(Clock::now() - start).count());
   complianceSeconds.set(0.0);  // included in factorSeconds
   euler_linearized_ = ok;
   Publish(ok);
+}
+
+bool InverseFemSolver::LinearizeEuler(double time) {
+  if (contacts.size() == 0) return euler_->Update(sim_, actuator_rows_, effector_rows_, &snapshot_.blocks);
+  if (!euler_->FreeMotion(sim_)) return false;
+  DetectContacts(euler_->x_free(), time);
+  ConstraintRows rows = actuator_rows_;
+  rows.rows.insert(rows.rows.end(), held_rows_.rows.begin(), held_rows_.rows.end());
+  euler_->Compliance(sim_, rows, effector_rows_, &all_blocks_);
+  SplitBlocks(all_blocks_);
+  return true;
+}
+
+void InverseFemSolver::DetectContacts(const Eigen::VectorXd& x, double time) {
+  contact_rows_.rows.clear();
+  contact_source_.clear();
+  kept_.clear();
+  std::vector<double> offsets;
+  const std::vector<int>& fixed = body_->fixed_dofs();
+  const auto is_fixed = [&](int dof) { return std::binary_search(fixed.begin(), fixed.end(), dof); };
+  for (std::size_t s = 0; s < contacts.size(); ++s) {
+    contacts[s]->PoseContactShapes(time);
+    contacts[s]->DetectUnilateral(x, found_);
+    for (UnilateralContactSource::Found& f : found_) {
+      // A row on fixed nodes only cannot move: the support takes its force.
+      double free = 0;
+      for (std::size_t k = 0; k < f.row.nodes.size(); ++k)
+        for (int a = 0; a < 3; ++a)
+          if (!is_fixed(3 * f.row.nodes[k] + a))
+            free += std::abs(f.row.weights[k] * f.row.direction[a]);
+      offsets.push_back(f.row.Evaluate(x) - f.gap);
+      if (free > 1e-12) kept_.push_back(contact_rows_.size());
+      contact_source_.push_back(static_cast<int>(s));
+      contact_rows_.rows.push_back(std::move(f.row));
+    }
+  }
+  // Every source reports over all its rows (a dropped one with no force); the problem holds
+  // the others.
+  contact_offset_ = Eigen::Map<const Eigen::VectorXd>(offsets.data(),
+                                                      static_cast<Eigen::Index>(offsets.size()));
+  held_rows_ = {};
+  for (int i : kept_) held_rows_.rows.push_back(contact_rows_.rows[static_cast<std::size_t>(i)]);
+  contactRows.set(static_cast<int>(kept_.size()));
+}
+
+void InverseFemSolver::SplitBlocks(const ComplianceBlocks& all) {
+  const Eigen::Index na = actuator_rows_.size(), nc = held_rows_.size();
+  ComplianceBlocks& a = snapshot_.blocks;
+  a.w_aa = all.w_aa.topLeftCorner(na, na);
+  a.w_ea = all.w_ea.leftCols(na);
+  a.actuator_free = all.actuator_free.head(na);
+  a.actuator_now = all.actuator_now.head(na);
+  a.effector_free = all.effector_free;
+  a.effector_now = all.effector_now;
+  a.lambda = applied_.lambda;
+  a.valid = all.valid;
+  ContactBlocks& c = snapshot_.contacts;
+  c.w_cc = all.w_aa.bottomRightCorner(nc, nc);
+  c.w_ca = all.w_aa.bottomLeftCorner(nc, na);
+  c.w_ec = all.w_ea.rightCols(nc);
+  // g = h_c(x) - offset, at the free motion.
+  c.gap_free.resize(nc);
+  for (Eigen::Index j = 0; j < nc; ++j)
+    c.gap_free[j] = all.actuator_free[na + j] - contact_offset_[kept_[static_cast<std::size_t>(j)]];
+}
+
+Eigen::VectorXd InverseFemSolver::AppliedContactForces() {
+  const Eigen::Index nc = held_rows_.size();
+  if (nc == 0) {
+    lcpContactForces.set(false);
+    return Eigen::VectorXd();
+  }
+  if (linearized_step_ != 0 && applied_.fem_step == linearized_step_ &&
+      applied_.contact_lambda.size() == nc) {
+    lcpContactForces.set(false);
+    return applied_.contact_lambda;
+  }
+  Eigen::VectorXd lambda_c;
+  ContactSetUnder(snapshot_.contacts, applied_.lambda, 5000, &lambda_c);
+  lcpContactForces.set(true);
+  return lambda_c;
+}
+
+void InverseFemSolver::ReportContacts(const Eigen::VectorXd& lambda_c, double time) {
+  const Eigen::VectorXd gaps = contact_rows_.Evaluate(sim_.x) - contact_offset_;
+  Eigen::VectorXd forces = Eigen::VectorXd::Zero(contact_rows_.size());
+  int pushing = 0;
+  for (std::size_t j = 0; j < kept_.size(); ++j) {
+    forces[kept_[j]] = lambda_c[static_cast<Eigen::Index>(j)];
+    if (lambda_c[static_cast<Eigen::Index>(j)] > 0) ++pushing;
+  }
+  pushingContacts.set(pushing);
+  for (std::size_t s = 0; s < contacts.size(); ++s) {
+    std::vector<double> f, g;
+    for (std::size_t i = 0; i < contact_source_.size(); ++i) {
+      if (contact_source_[i] != static_cast<int>(s)) continue;
+      f.push_back(forces[static_cast<Eigen::Index>(i)]);
+      g.push_back(gaps[static_cast<Eigen::Index>(i)]);
+    }
+    contacts[s]->ReportUnilateral(
+        Eigen::Map<const Eigen::VectorXd>(f.data(), static_cast<Eigen::Index>(f.size())),
+        Eigen::Map<const Eigen::VectorXd>(g.data(), static_cast<Eigen::Index>(g.size())), sim_.x,
+        time);
+  }
 }
 
 void InverseFemSolver::MeasureEffectors() {
@@ -330,6 +484,7 @@ bool InverseFemSolver::Publish(bool ok) {
     return false;
   }
   snapshot_.blocks.fem_step = static_cast<std::uint64_t>(updates.value() + 1);
+  linearized_step_ = snapshot_.blocks.fem_step;
   compliance_.Publish(snapshot_);
   updates.set(updates.value() + 1);
   return true;
@@ -369,6 +524,8 @@ void QPInverseSolver::Reset() {
   seen_ = 0;
   have_previous_ = false;
   qp_.ResetWarmStart();
+  touching_.clear();
+  touching_step_ = 0;
   status.set("waiting");
   solves.set(0);
 }
@@ -403,30 +560,66 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
   }
   // Everything below writes into members sized by the first solve: a steady-state tick does
   // no heap allocation (tested in qp_tick_test.cc).
-  BuildInverseQp(input_, &problem_, &qp_workspace_);
   QpOptions options;
   options.max_iterations = maxIterations.value();
-  qp_.Solve(problem_, options, &result_);
-  const QpResult& result = result_;
-  SetStatus(QpStatusName(result.status));
-  qpIterations.set(result.iterations);
-  qpSeconds.set(result.seconds);
-  solves.set(solves.value() + 1);
-  if (result.status == QpStatus::kInvalidProblem || result.x.size() != na ||
-      !result.x.allFinite()) {
-    return;  // keep the previous forces; the status says why
+  const Eigen::Index nc = snapshot_.contacts.size();
+  if (nc == 0) {
+    BuildInverseQp(input_, &problem_, &qp_workspace_);
+    qp_.Solve(problem_, options, &result_);
+    const QpResult& result = result_;
+    SetStatus(QpStatusName(result.status));
+    qpIterations.set(result.iterations);
+    qpSeconds.set(result.seconds);
+    solves.set(solves.value() + 1);
+    contactRounds.set(1);
+    touchingContacts.set(0);
+    complementarity.set(0.0);
+    if (result.status == QpStatus::kInvalidProblem || result.x.size() != na ||
+        !result.x.allFinite()) {
+      return;  // keep the previous forces; the status says why
+    }
+    Predict(input_, result.x, &prediction_);
+    command_out_.contact_lambda.resize(0);
+  } else {
+    ContactQpOptions co;
+    co.qp = options;
+    co.max_rounds = contactIterations.value();
+    // The contact set of the last tick on the same linearisation, else the contact LCP's
+    // under the previous forces.
+    std::vector<char> start;
+    if (touching_step_ == blocks.fem_step && static_cast<Eigen::Index>(touching_.size()) == nc)
+      start = touching_;
+    const auto t0 = std::chrono::steady_clock::now();
+    contact_result_ = SolveInverseContactQp(input_, snapshot_.contacts, std::move(start), qp_, co);
+    const ContactQpResult& r = contact_result_;
+    SetStatus(r.status == ContactQpStatus::kQpFailed ? QpStatusName(r.last_qp_status)
+                                                     : ContactQpStatusName(r.status));
+    qpIterations.set(r.qp_iterations);
+    qpSeconds.set(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    solves.set(solves.value() + 1);
+    contactRounds.set(r.rounds);
+    touchingContacts.set(static_cast<int>(std::count(r.touching.begin(), r.touching.end(), 1)));
+    complementarity.set(r.complementarity);
+    if (r.status == ContactQpStatus::kQpFailed || !r.lambda_a.allFinite() ||
+        !r.lambda_c.allFinite()) {
+      return;  // keep the previous forces; the status says why
+    }
+    touching_ = r.touching;
+    touching_step_ = blocks.fem_step;
+    PredictWithContacts(input_, snapshot_.contacts, r.lambda_a, r.lambda_c, &prediction_);
+    command_out_.contact_lambda = r.lambda_c;
   }
-  Predict(input_, result.x, &prediction_);
+  const Eigen::VectorXd& x = nc == 0 ? result_.x : contact_result_.lambda_a;
   const InversePrediction& pred = prediction_;
-  lambda_prev_ = result.x;
+  lambda_prev_ = x;
   stroke_prev_ = pred.strokes;
   have_previous_ = true;
   residual.set(pred.residual);
   // In place (sized at Init): readers in another thread never see a reallocation.
-  std::copy(result.x.data(), result.x.data() + na, lambda.edit().begin());
+  std::copy(x.data(), x.data() + na, lambda.edit().begin());
   std::copy(pred.strokes.data(), pred.strokes.data() + na, delta.edit().begin());
   for (int i = 0; i < na; ++i) {
-    fem.actuators[i]->force.set(result.x[i]);
+    fem.actuators[i]->force.set(x[i]);
     fem.actuators[i]->displacement.set(pred.strokes[i]);
   }
   // Positions and remaining error at the last equilibrium, per effector vertex.
@@ -450,7 +643,7 @@ void QPInverseSolver::Solve(const core::StepContext& context) {
     for (const Vec3& v : e->error.value()) worst = std::max(worst, v.norm());
     e->errorNorm.set(worst);
   }
-  command_out_.lambda = result.x;
+  command_out_.lambda = x;
   command_out_.prediction = pred.effectors;
   command_out_.fem_step = blocks.fem_step;
   fem.command().Publish(command_out_);  // copy-assigned into the mailbox: no allocation

@@ -106,22 +106,14 @@ std::vector<char> ContactSetUnder(const ContactBlocks& contacts, const Eigen::Ve
   return touching;
 }
 
-ContactQpResult SolveInverseContactQp(const InverseQpInput& input, const ContactBlocks& contacts,
-                                      std::vector<char> touching, QpSolver& qp,
-                                      const ContactQpOptions& options) {
+namespace {
+
+/// The outer contact-set iteration from one first guess.
+ContactQpResult Descend(const InverseQpInput& input, const ContactBlocks& contacts,
+                        std::vector<char> touching, QpSolver& qp,
+                        const ContactQpOptions& options) {
   const Eigen::Index na = input.blocks->w_aa.rows();
   const Eigen::Index nc = contacts.size();
-  if (static_cast<Eigen::Index>(touching.size()) != nc) {
-    // The previous forces (or none) moved into this step's force bounds.
-    QpProblem bounds;
-    InverseQpWorkspace ws;
-    BuildInverseQp(input, &bounds, &ws);
-    Eigen::VectorXd start = input.lambda_prev.size() == na
-                                ? input.lambda_prev
-                                : Eigen::VectorXd(Eigen::VectorXd::Zero(na));
-    start = start.cwiseMax(bounds.lower).cwiseMin(bounds.upper);
-    touching = ContactSetUnder(contacts, start, options.pgs_iterations);
-  }
   ContactQpResult out;
   std::set<std::vector<char>> seen;
   QpProblem problem;
@@ -197,6 +189,61 @@ ContactQpResult SolveInverseContactQp(const InverseQpInput& input, const Contact
                                                 Eigen::VectorXd::Zero(nc),
                                                 Eigen::VectorXd::Constant(nc, kInf));
   return out;
+}
+
+}  // namespace
+
+ContactQpResult SolveInverseContactQp(const InverseQpInput& input, const ContactBlocks& contacts,
+                                      std::vector<char> touching, QpSolver& qp,
+                                      const ContactQpOptions& options) {
+  const Eigen::Index na = input.blocks->w_aa.rows();
+  const Eigen::Index nc = contacts.size();
+  if (nc == 0) return Descend(input, contacts, {}, qp, options);
+  // The force bounds of this step, for the first guesses' forces.
+  QpProblem plain;
+  InverseQpWorkspace ws;
+  BuildInverseQp(input, &plain, &ws);
+  std::vector<std::vector<char>> starts;
+  if (static_cast<Eigen::Index>(touching.size()) == nc) {
+    starts.push_back(std::move(touching));
+  } else {
+    Eigen::VectorXd previous = input.lambda_prev.size() == na
+                                   ? input.lambda_prev
+                                   : Eigen::VectorXd(Eigen::VectorXd::Zero(na));
+    previous = previous.cwiseMax(plain.lower).cwiseMin(plain.upper);
+    starts.push_back(ContactSetUnder(contacts, previous, options.pgs_iterations));
+  }
+  if (options.explore) {
+    QpSolver cold;
+    const QpResult free = cold.Solve(plain, options.qp);
+    if ((free.status == QpStatus::kOptimal || free.status == QpStatus::kInfeasibleRelaxed) &&
+        free.x.allFinite()) {
+      std::vector<char> s = ContactSetUnder(contacts, free.x, options.pgs_iterations);
+      if (s != starts.front()) starts.push_back(std::move(s));
+    }
+  }
+  ContactQpResult best;
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    ContactQpResult r = Descend(input, contacts, starts[k], qp, options);
+    const bool usable = r.status != ContactQpStatus::kQpFailed;
+    const bool best_usable = k > 0 && best.status != ContactQpStatus::kQpFailed;
+    // The lower objective among complementary points (an infeasible QP(S) only if nothing
+    // else); ties keep the first guess, for continuity between ticks.
+    const auto rank = [](const ContactQpResult& x) {
+      return x.status == ContactQpStatus::kQpFailed ? 2
+             : x.status == ContactQpStatus::kInfeasibleRelaxed ? 1 : 0;
+    };
+    const int rounds = best.rounds + r.rounds, iterations = best.qp_iterations + r.qp_iterations;
+    if (k == 0 || (usable && (!best_usable || rank(r) < rank(best) ||
+                              (rank(r) == rank(best) &&
+                               r.objective < best.objective - 1e-12 * std::abs(best.objective))))) {
+      best = std::move(r);
+    }
+    best.rounds = k == 0 ? best.rounds : rounds;
+    best.qp_iterations = k == 0 ? best.qp_iterations : iterations;
+    best.starts = static_cast<int>(k + 1);
+  }
+  return best;
 }
 
 }  // namespace pliant::inverse

@@ -156,6 +156,43 @@ void LagrangianContactResponse::Report(const std::vector<Contact>& found,
   penetration.set(gaps.size() > 0 ? std::max(0.0, -gaps.minCoeff()) : 0.0);
 }
 
+void LagrangianContactResponse::AttachContacts(int num_nodes, const Eigen::VectorXd& x_rest) {
+  Attach(num_nodes, x_rest);
+  unilateral_.clear();
+}
+
+void LagrangianContactResponse::DetectUnilateral(const Eigen::VectorXd& x,
+                                                 std::vector<Found>& found) {
+  Detect(x, unilateral_);
+  found.clear();
+  inverse::ConstraintRows rows;
+  for (const Contact& c : unilateral_) {
+    rows.rows.clear();
+    AppendRows(c, 1, rows);
+    found.push_back({std::move(rows.rows[0]), c.distance,
+                     {c.rigid, c.nodes[0], c.nodes[1], c.nodes[2]}});
+  }
+}
+
+void LagrangianContactResponse::ReportUnilateral(const Eigen::VectorXd& forces,
+                                                 const Eigen::VectorXd& gaps,
+                                                 const Eigen::VectorXd& x, double time) {
+  PLIANT_ASSERT(forces.size() == static_cast<Eigen::Index>(unilateral_.size()) &&
+                gaps.size() == forces.size());
+  std::vector<Vec3> force;
+  std::vector<bool> pushing;
+  for (std::size_t i = 0; i < unilateral_.size(); ++i) {
+    const double l = forces[static_cast<Eigen::Index>(i)];
+    force.push_back(l * unilateral_[i].normal);
+    pushing.push_back(l > 0);
+    // The object point where the step ends, not where the contact was found.
+    Contact& c = unilateral_[i];
+    c.point_object = Vec3::Zero();
+    for (int a = 0; a < 3; ++a) c.point_object += c.weights[a] * x.segment<3>(3 * c.nodes[a]);
+  }
+  Report(unilateral_, force, pushing, gaps, time);
+}
+
 // ---------------------------------------------------------------------------- solver
 
 void ContactStaticSolver::BwdInit() {

@@ -32,11 +32,20 @@
 // update is one implicit-Euler step (h = the FEM loop's dt) under the forces the QP chose on
 // W = h^2 H A^-1 H^T of that very step (ImplicitEulerLinearization), so the QP's prediction is
 // where the step lands.
+// Contacts (`contacts`, e.g. a table or the palm the object rests on, through the contact
+// plugin's LagrangianContactResponse): each FEM update also detects the unilateral contacts
+// (implicitEuler: at the free motion of the next step, with the shapes at its end;
+// quasiStatic: at the new equilibrium), linearises them with the actuators (their rows among
+// the compliance's right-hand sides) and publishes the contact blocks; the QP solves for the
+// actuator and the contact forces together (contact_qp.h), and the next update applies both.
+// If the QP has not solved on the newest linearisation (a threaded loop), the contact forces
+// come from the contact LCP under the newest actuator forces. Contact rows are frictionless;
+// rows on fixed nodes are dropped.
 // Threads: with the QP loop in its own thread, the two solvers exchange data only through their
 // LatestValue mailboxes. Every output of the actuators, effectors and QPInverseSolver is
 // written by the QP loop (put them, the trajectory and their monitor in the QP's sub-loop: the
 // threaded loop refuses field links across threads); InverseFemSolver writes only its own
-// fields and the MechanicalObject. Components outside the sub-loops (a Snapshot at the root)
+// fields, the MechanicalObject and its contact sources' outputs. Components outside the sub-loops (a Snapshot at the root)
 // may read them: the loop holds the QP thread meanwhile (MultiRateAnimationLoop::PauseFastLoop).
 #pragma once
 
@@ -51,6 +60,8 @@
 #include "pliant/fem/mechanics_components.h"
 #include "pliant/inverse/compliance.h"
 #include "pliant/inverse/constraint_rows.h"
+#include "pliant/inverse/contact_qp.h"
+#include "pliant/inverse/contact_source.h"
 #include "pliant/inverse/inverse_qp.h"
 #include "pliant/inverse/qp.h"
 #include "pliant/inverse/trajectory.h"
@@ -144,6 +155,7 @@ class TargetTrajectory final : public core::Component {
 /// What the FEM loop hands to the QP loop.
 struct FemSnapshot {
   ComplianceBlocks blocks;
+  ContactBlocks contacts;  ///< the unilateral contact rows found at this linearisation
   std::vector<std::vector<Vec3>> effector_positions;  ///< per effector, per vertex (m)
   double linearization_error = 0;                     ///< m, of the forward solve just done
 };
@@ -153,6 +165,7 @@ struct InverseCommand {
   Eigen::VectorXd lambda;      ///< na (N)
   Eigen::VectorXd prediction;  ///< ne, W_ea lambda + delta_e^free (m), empty: none
   std::uint64_t fem_step = 0;  ///< the compliance it was computed on
+  Eigen::VectorXd contact_lambda;  ///< nc, that compliance's contact forces (N), >= 0
 };
 
 /// The mechanics the compliance W linearises (compliance.h).
@@ -164,6 +177,10 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   PLIANT_LINK_LIST(ForcePointActuator, actuators, "The actuators (fingertips)", .required = true);
   PLIANT_LINK_LIST(PositionEffector, effectors, "The effectors (controlled points)",
                    .required = true);
+  PLIANT_LINK_LIST(UnilateralContactSource, contacts,
+                   "Unilateral contacts of the object with rigid shapes (e.g. the contact "
+                   "plugin's LagrangianContactResponse on a table or the palm): their normal "
+                   "forces are unknowns of the QP beside the actuators' (contact_qp.h)");
   PLIANT_FIELD(InverseDynamics, dynamics, InverseDynamics::quasiStatic, "",
                "quasiStatic: each update is the equilibrium under the forces (Newton), W = H "
                "K^-1 H^T; implicitEuler: each update is one step of fem::ImplicitEulerSolver "
@@ -215,6 +232,15 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, updates, 0, "", "Output: compliance updates published",
                .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, contactRows, 0, "",
+               "Output: contact rows found at the last linearisation (contacts)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, pushingContacts, 0, "", "Output: contact rows pushing during the last update",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(bool, lcpContactForces, false, "",
+               "Output: the last update's contact forces came from the contact LCP under the "
+               "QP's actuator forces (the QP had not solved on that linearisation yet), not "
+               "from the QP", .kind = FieldKind::kOutput);
 
   void Init() override;
   void BwdInit() override;
@@ -242,6 +268,16 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   std::unique_ptr<fem::StaticNewtonSolver> newton_;
   std::unique_ptr<QuasiStaticLinearization> linearization_;
   void SolveImplicitEuler(const core::StepContext& context);
+  /// Contact rows at x with the shapes at `time`: contact_rows_, contact_offset_, ...
+  void DetectContacts(const Eigen::VectorXd& x, double time);
+  /// snapshot_.blocks and snapshot_.contacts from the blocks of actuators and contact rows.
+  void SplitBlocks(const ComplianceBlocks& all);
+  /// The implicit-Euler linearisation of the next step (ending at `time`), contacts included.
+  bool LinearizeEuler(double time);
+  /// The contact forces for applied_: the QP's if it solved on the held linearisation, else
+  /// the contact LCP's under applied_.lambda.
+  Eigen::VectorXd AppliedContactForces();
+  void ReportContacts(const Eigen::VectorXd& lambda_c, double time);
   void MeasureEffectors();  // snapshot_.effector_positions and linearizationError from sim_.x
   bool Publish(bool ok);    // publishes snapshot_ (false: goes invalid)
   std::unique_ptr<ImplicitEulerLinearization> euler_;
@@ -252,6 +288,15 @@ class InverseFemSolver final : public fem::SoftBodySolverComponent {
   std::uint64_t command_seen_ = 0;
   InverseCommand applied_;
   FemSnapshot snapshot_;
+  // The contact rows of the held linearisation: g = h_c(x) - contact_offset_ (m).
+  ConstraintRows contact_rows_;
+  std::vector<int> contact_source_;  // per row, the index in contacts
+  Eigen::VectorXd contact_offset_;
+  std::vector<int> kept_;            // the rows of contact_rows_ in the problem (not fixed)
+  ConstraintRows held_rows_;         // those rows
+  std::vector<UnilateralContactSource::Found> found_;
+  std::uint64_t linearized_step_ = 0;  // fem_step of the held linearisation (0: unpublished)
+  ComplianceBlocks all_blocks_;        // actuators and contact rows together
 };
 
 /// The QP loop of the inverse problem (see the top of the file and inverse_qp.h).
@@ -263,9 +308,22 @@ class QPInverseSolver final : public core::Component, public core::Solver {
                "Weight of the actuation energy 1/2 lambda^T W_aa lambda against the effector "
                "error (0: none)", .min = 0.0);
   PLIANT_FIELD(int, maxIterations, 200, "", "QP working-set changes cap", .min = 1.0);
+  PLIANT_FIELD(int, contactIterations, 30, "",
+               "With contacts: cap on the QP solves of the outer contact-set iteration",
+               .min = 1.0);
   PLIANT_FIELD(std::string, status, "", "",
                "Output: optimal, infeasible_relaxed, unbounded, max_iterations, invalid_problem "
-               "(QpStatusName), or waiting (no compliance published yet)",
+               "(QpStatusName), or waiting (no compliance published yet); with contacts also "
+               "contact_not_converged (the contact-set iteration hit its cap)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, contactRounds, 0, "",
+               "Output: QP solves of the last contact-set iteration (1 without contacts)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(int, touchingContacts, 0, "",
+               "Output: contact rows in the final contact set (held at g = 0)",
+               .kind = FieldKind::kOutput);
+  PLIANT_FIELD(double, complementarity, 0.0, "m",
+               "Output: largest violation of 0 <= lambda_c _|_ g >= 0 in the QP's prediction",
                .kind = FieldKind::kOutput);
   PLIANT_FIELD(int, qpIterations, 0, "", "Output: iterations of the last QP",
                .kind = FieldKind::kOutput);
@@ -307,6 +365,9 @@ class QPInverseSolver final : public core::Component, public core::Solver {
   InverseCommand command_out_;
   Eigen::VectorXd lambda_prev_, stroke_prev_;
   bool have_previous_ = false;
+  std::vector<char> touching_;        // the last contact set, on linearisation touching_step_
+  std::uint64_t touching_step_ = 0;
+  ContactQpResult contact_result_;
 };
 
 }  // namespace pliant::inverse

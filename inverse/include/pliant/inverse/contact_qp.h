@@ -31,9 +31,16 @@
 // claim that can be made: an MPCC's global optimum is not found by local steps). A cap on the
 // rounds reports `contact_not_converged` with the last (complementary) point.
 //
-// The first guess: the solution of the contact LCP under the previous actuator forces
-// (projected Gauss-Seidel, contact_pgs.h), so that QP(S) is feasible at lambda_a_prev, or the
-// caller's set (the previous tick's S on the same linearisation).
+// The descent stops at the first such point, and which one depends on the first guess: a row
+// in S that carries weight (lambda_c > 0) never leaves S by itself, even if lifting that part
+// of the object off the table is what the target needs (the objective is flat along the
+// forces that keep g_c = 0). So two first guesses are descended and the lower objective kept:
+//  - the caller's set (the previous tick's S on the same linearisation) or else the solution
+//    of the contact LCP under the previous actuator forces (projected Gauss-Seidel,
+//    contact_pgs.h), for which QP(S) is feasible at lambda_a_prev: continuity;
+//  - the contact LCP's set under the forces the QP chooses without contacts (the actuator
+//    blocks alone): where the actuators would lift or press if nothing held the object, the
+//    other branch.
 #pragma once
 
 #include <Eigen/Core>
@@ -71,7 +78,10 @@ struct ContactQpOptions {
   double force_tolerance = 1e-9;
   /// A multiplier below this times the QP's dual scale counts as zero.
   double multiplier_tolerance = 1e-8;
-  int pgs_iterations = 2000;  ///< sweeps of the first guess's LCP
+  int pgs_iterations = 2000;  ///< sweeps of the first guesses' LCPs
+  /// Also descend from the contact set under the forces the QP would choose without contacts
+  /// (see the top of the file), and keep the lower objective.
+  bool explore = true;
 };
 
 struct ContactQpResult {
@@ -81,7 +91,8 @@ struct ContactQpResult {
   Eigen::VectorXd gaps;         ///< nc, predicted g (m)
   std::vector<char> touching;   ///< nc, the final S
   QpResult qp;                  ///< of the last QP(S), x = (lambda_a, lambda_c)
-  int rounds = 0;               ///< QP(S) solves
+  int rounds = 0;               ///< QP(S) solves, over all first guesses
+  int starts = 0;               ///< first guesses descended from
   int qp_iterations = 0;        ///< working-set changes over all rounds
   double objective = 0;         ///< the MPCC's objective at the result
   /// The largest complementarity violation (m): min(lambda_c, g) measured as a distance,

@@ -34,6 +34,7 @@
 #include "pliant/contact/components.h"
 #include "pliant/inverse/compliance.h"
 #include "pliant/inverse/constraint_rows.h"
+#include "pliant/inverse/contact_source.h"
 
 namespace pliant::contact {
 
@@ -46,8 +47,10 @@ struct Gathered {
 };
 }  // namespace internal
 
-/// The contact set of a body and its rigid models as constraint rows.
-class LagrangianContactResponse final : public core::Component {
+/// The contact set of a body and its rigid models as constraint rows; also the contact source
+/// of the inverse problem with contacts (inverse::InverseFemSolver's `contacts`).
+class LagrangianContactResponse final : public core::Component,
+                                        public inverse::UnilateralContactSource {
  public:
   PLIANT_LINK(fem::VolumeMeshComponent, topology, "Mesh of the body (its boundary collides)",
               .required = true);
@@ -92,8 +95,18 @@ class LagrangianContactResponse final : public core::Component {
   void Report(const std::vector<Contact>& contacts, const std::vector<Vec3>& force,
               const std::vector<bool>& pushing, const Eigen::VectorXd& gaps, double time);
 
+  // inverse::UnilateralContactSource: the normal rows of the contacts, for the inverse QP.
+  void AttachContacts(int num_nodes, const Eigen::VectorXd& x_rest) override;
+  void PoseContactShapes(double time) override { SetPoses(time); }
+  void ResetContactShapes(double time) override { ResetPoses(time); }
+  void DetectUnilateral(const Eigen::VectorXd& x, std::vector<Found>& found) override;
+  void ReportUnilateral(const Eigen::VectorXd& forces, const Eigen::VectorXd& gaps,
+                        const Eigen::VectorXd& x, double time) override;
+  double ContactFriction() const override { return friction(); }
+
  private:
   std::unique_ptr<internal::BodyCollision> collision_;
+  std::vector<Contact> unilateral_;  // the contacts of the last DetectUnilateral
 };
 
 /// Quasi-static Newton with the Lagrangian contacts of its responses (see the top of the file).
