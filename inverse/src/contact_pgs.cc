@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "pliant/core/error.h"
@@ -54,6 +55,91 @@ PgsResult SolveContactPgs(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta
     r.residual = ComplementarityResidual(r.lambda, r.delta, lo, hi);
   }
   r.converged = r.residual <= options.tolerance * scale;
+  return r;
+}
+
+PgsResult SolveUnilateralLcp(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
+                             const std::vector<char>& pushing0, double tolerance) {
+  const Eigen::Index n = delta_free.size();
+  PLIANT_ASSERT(w.rows() == n && w.cols() == n);
+  PgsResult r;
+  r.lambda = Eigen::VectorXd::Zero(n);
+  r.delta = delta_free;
+  std::vector<char> in_f(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    in_f[static_cast<std::size_t>(i)] = static_cast<Eigen::Index>(pushing0.size()) == n
+                                            ? pushing0[static_cast<std::size_t>(i)] != 0
+                                            : delta_free[i] < 0;
+  const double scale = std::max(delta_free.lpNorm<Eigen::Infinity>(), 1e-300);
+  const double tol = tolerance * scale;
+  const Eigen::VectorXd lo = Eigen::VectorXd::Zero(n);
+  const Eigen::VectorXd hi = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  const int cap = static_cast<int>(10 * n + 10);
+  Eigen::Index best_count = n + 1;
+  int tries = 3;
+  std::vector<Eigen::Index> f;
+  for (int it = 0; it <= cap; ++it) {
+    f.clear();
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (in_f[static_cast<std::size_t>(i)]) f.push_back(i);
+    const auto nf = static_cast<Eigen::Index>(f.size());
+    r.lambda.setZero();
+    if (nf > 0) {
+      Eigen::MatrixXd wff(nf, nf);
+      Eigen::VectorXd qf(nf);
+      for (Eigen::Index a = 0; a < nf; ++a) {
+        for (Eigen::Index b = 0; b < nf; ++b) wff(a, b) = w(f[a], f[b]);
+        qf[a] = -delta_free[f[a]];
+      }
+      const Eigen::LLT<Eigen::MatrixXd> llt(wff);
+      if (llt.info() != Eigen::Success) {
+        ++r.degenerate_rows;
+        break;
+      }
+      const Eigen::VectorXd lf = llt.solve(qf);
+      for (Eigen::Index a = 0; a < nf; ++a) r.lambda[f[a]] = lf[a];
+    }
+    r.delta = w * r.lambda + delta_free;
+    r.iterations = it;
+    // Rows on the wrong side: a pulling force, or a penetration without a force.
+    Eigen::Index count = 0, last = -1;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const bool wrong = in_f[static_cast<std::size_t>(i)] ? r.lambda[i] < -tol : r.delta[i] < -tol;
+      if (wrong) {
+        ++count;
+        last = i;
+      }
+    }
+    if (count == 0) {
+      r.lambda = r.lambda.cwiseMax(0.0);
+      r.delta = w * r.lambda + delta_free;
+      r.residual = ComplementarityResidual(r.lambda, r.delta, lo, hi);
+      r.converged = r.residual <= std::max(tol, 1e3 * std::numeric_limits<double>::epsilon() *
+                                                    scale);
+      return r;
+    }
+    bool flip_all;
+    if (count < best_count) {  // progress: flip every wrong row
+      best_count = count;
+      tries = 3;
+      flip_all = true;
+    } else if (tries > 0) {  // no progress: a few more block flips
+      --tries;
+      flip_all = true;
+    } else {  // Murty's rule: the wrong row of largest index alone
+      flip_all = false;
+    }
+    if (flip_all) {
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const auto k = static_cast<std::size_t>(i);
+        if (in_f[k] ? r.lambda[i] < -tol : r.delta[i] < -tol) in_f[k] = !in_f[k];
+      }
+    } else {
+      in_f[static_cast<std::size_t>(last)] = !in_f[static_cast<std::size_t>(last)];
+    }
+  }
+  r.residual = ComplementarityResidual(r.lambda.cwiseMax(0.0), r.delta, lo, hi);
+  r.converged = false;
   return r;
 }
 

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <Eigen/Dense>
 #include <limits>
 #include <cmath>
@@ -90,6 +92,64 @@ TEST(ContactPgs, UnilateralContactsMatchBruteForce) {
     // Some contacts touch and some separate in these draws.
     EXPECT_GE(r.lambda.minCoeff(), 0.0);
   }
+}
+
+TEST(UnilateralLcp, PrincipalPivotingMatchesBruteForceAndBeatsGaussSeidelOnCoupledRows) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> g;
+  const Eigen::VectorXd lo8 = Eigen::VectorXd::Zero(8);
+  const Eigen::VectorXd hi8 = Eigen::VectorXd::Constant(8, kInfinity);
+  int pivots = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 8;
+    Eigen::MatrixXd a(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) a(i, j) = g(rng);
+    // Half the draws strongly coupled: a rank-one part dominating (one face on a support).
+    Eigen::MatrixXd w = a * a.transpose() + 0.1 * Eigen::MatrixXd::Identity(n, n);
+    if (trial % 2) w += 100 * Eigen::MatrixXd::Ones(n, n);
+    Eigen::VectorXd q(n);
+    for (int i = 0; i < n; ++i) q[i] = g(rng);
+    const PgsResult r = SolveUnilateralLcp(w, q);
+    ASSERT_TRUE(r.converged) << trial << " residual " << r.residual;
+    pivots += r.iterations;
+    const Eigen::VectorXd ref = BruteForceLcp(w, q, lo8, hi8);
+    EXPECT_LT((r.lambda - ref).norm(), 1e-10 * (1 + ref.norm())) << trial;
+    EXPECT_LT(r.residual, 1e-12 * q.lpNorm<Eigen::Infinity>());
+    // From another first guess (every row pushing): the same unique solution.
+    const PgsResult all = SolveUnilateralLcp(w, q, std::vector<char>(n, 1));
+    ASSERT_TRUE(all.converged);
+    EXPECT_LT((all.lambda - ref).norm(), 1e-10 * (1 + ref.norm())) << trial;
+  }
+  std::printf("principal pivoting: %.1f pivots per problem of 8 rows\n", pivots / 40.0);
+  // 25 rows along a face on a support, all pushing, coupled as an elastic chain's compliance
+  // (W = L^-1, L = tridiag(-1, 2.01, -1)): exact in a few pivots where Gauss-Seidel needs
+  // thousands of sweeps.
+  const int m = 25;
+  Eigen::MatrixXd chain = 2.01 * Eigen::MatrixXd::Identity(m, m);
+  for (int i = 0; i + 1 < m; ++i) chain(i, i + 1) = chain(i + 1, i) = -1;
+  const Eigen::MatrixXd face = chain.inverse();
+  const Eigen::VectorXd q = -Eigen::VectorXd::Ones(m);
+  const PgsResult exact = SolveUnilateralLcp(face, q);
+  ASSERT_TRUE(exact.converged);
+  EXPECT_LE(exact.iterations, 5);
+  PgsOptions o;
+  o.max_iterations = 100;
+  const PgsResult sweeps =
+      SolveContactPgs(face, q, Eigen::VectorXd::Zero(m), Eigen::VectorXd::Constant(m, kInfinity),
+                      {}, o);
+  EXPECT_FALSE(sweeps.converged);  // 100 sweeps are not enough
+  std::printf("25 coupled rows: %d pivots; Gauss-Seidel residual after 100 sweeps %.2e\n",
+              exact.iterations, sweeps.residual);
+}
+
+TEST(UnilateralLcp, ASingularBlockIsReportedNotThrown) {
+  // Two identical rows: W_FF singular once both push.
+  const Eigen::Matrix2d w = Eigen::Matrix2d::Ones();
+  const PgsResult r = SolveUnilateralLcp(w, Eigen::Vector2d(-1, -1));
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.degenerate_rows, 1);
+  EXPECT_TRUE(r.lambda.allFinite());
 }
 
 TEST(ContactPgs, BoxBoundsMatchBruteForceAndTheResultIsDeterministic) {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 namespace pliant::inverse {
 
@@ -36,6 +37,22 @@ struct PgsResult {
 PgsResult SolveContactPgs(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
                           const Eigen::VectorXd& lo, const Eigen::VectorXd& hi,
                           const Eigen::VectorXd& lambda0, const PgsOptions& options = {});
+
+/// The unilateral LCP  0 <= lambda  _|_  delta = W lambda + delta_free >= 0  for W symmetric
+/// positive definite, solved exactly by block principal pivoting [Judice & Pires, "A block
+/// principal pivoting algorithm for large-scale strictly monotone linear complementarity
+/// problems", Computers & OR 1994]: for the set F of pushing rows, W_FF lambda_F =
+/// -delta_free_F (Cholesky), lambda = 0 elsewhere; the rows with lambda_F < 0 or delta < 0
+/// elsewhere change sides, all at once while their count falls (up to 3 tries more), else the
+/// one of largest index (Murty's rule, which terminates for definite W). Each pivot costs one
+/// factorisation of W_FF; far fewer than PGS's sweeps when many rows are strongly coupled (a
+/// whole face on a support). `pushing0` (size n, non-zero: in F) is the first guess (empty:
+/// the rows with delta_free < 0). Converged: every condition holds to `tolerance` times
+/// |delta_free|_inf; not converged when W_FF is not numerically definite or the pivot cap
+/// (10 n + 10) is reached (lambda, delta then from the last set).
+PgsResult SolveUnilateralLcp(const Eigen::MatrixXd& w, const Eigen::VectorXd& delta_free,
+                             const std::vector<char>& pushing0 = {},
+                             double tolerance = 1e-12);
 
 /// Coulomb friction [Jean, "The non-smooth contact dynamics method", CMAME 1999; Duriez et al.
 /// 2006; SOFA's UnilateralConstraintResolutionWithFriction]: contact c owns rows 3c (normal: the

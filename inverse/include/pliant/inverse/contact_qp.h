@@ -31,12 +31,20 @@
 // claim that can be made: an MPCC's global optimum is not found by local steps). A cap on the
 // rounds reports `contact_not_converged` with the last (complementary) point.
 //
+// Each QP(S) is solved in lambda_a alone: g_S = 0 gives lambda_S = -W_SS^-1 (g_S_free +
+// W_Sa lambda_a) (W_SS definite), leaving na unknowns and one row per contact (lambda_c >= 0 on
+// S, g_c >= 0 off it) instead of na + nc unknowns: the active-set solver's cost grows with the
+// cube of its unknowns, and there are 25 table rows for one fingertip in the table scene. The
+// eliminated equalities leave the other multipliers unchanged, and the two the moves also read
+// (of g_c = 0 on S, of lambda_c = 0 off S) follow from the stationarity in lambda_c. With rows
+// that make W_SS singular (duplicates) the full problem is solved.
+//
 // The descent stops at the first such point, and which one depends on the first guess: a row
 // in S that carries weight (lambda_c > 0) never leaves S by itself, even if lifting that part
 // of the object off the table is what the target needs (the objective is flat along the
 // forces that keep g_c = 0). So two first guesses are descended and the lower objective kept:
 //  - the caller's set (the previous tick's S on the same linearisation) or else the solution
-//    of the contact LCP under the previous actuator forces (projected Gauss-Seidel,
+//    of the contact LCP under the previous actuator forces (principal pivoting,
 //    contact_pgs.h), for which QP(S) is feasible at lambda_a_prev: continuity;
 //  - the contact LCP's set under the forces the QP chooses without contacts (the actuator
 //    blocks alone): where the actuators would lift or press if nothing held the object, the
@@ -78,10 +86,13 @@ struct ContactQpOptions {
   double force_tolerance = 1e-9;
   /// A multiplier below this times the QP's dual scale counts as zero.
   double multiplier_tolerance = 1e-8;
-  int pgs_iterations = 2000;  ///< sweeps of the first guesses' LCPs
+  int pgs_iterations = 2000;  ///< Gauss-Seidel sweeps of a first guess's LCP, if pivoting fails
   /// Also descend from the contact set under the forces the QP would choose without contacts
   /// (see the top of the file), and keep the lower objective.
   bool explore = true;
+  /// Solve each QP(S) in lambda_a alone, the touching forces eliminated through g_S = 0 (see
+  /// the top of the file); false: as one problem in (lambda_a, lambda_c).
+  bool eliminate = true;
 };
 
 struct ContactQpResult {
@@ -90,7 +101,7 @@ struct ContactQpResult {
   Eigen::VectorXd lambda_c;     ///< nc (N), >= 0
   Eigen::VectorXd gaps;         ///< nc, predicted g (m)
   std::vector<char> touching;   ///< nc, the final S
-  QpResult qp;                  ///< of the last QP(S), x = (lambda_a, lambda_c)
+  QpResult qp;                  ///< of the last QP(S) solved (reduced: x = lambda_a)
   int rounds = 0;               ///< QP(S) solves, over all first guesses
   int starts = 0;               ///< first guesses descended from
   int qp_iterations = 0;        ///< working-set changes over all rounds
@@ -113,7 +124,9 @@ void PredictWithContacts(const InverseQpInput& input, const ContactBlocks& conta
                          InversePrediction* out);
 
 /// The first guess's contact set: the rows that push in the LCP of the contacts alone under
-/// the forces lambda_a (0 <= lambda_c _|_ W_cc lambda_c + W_ca lambda_a + g_free >= 0).
+/// the forces lambda_a (0 <= lambda_c _|_ W_cc lambda_c + W_ca lambda_a + g_free >= 0), solved
+/// by principal pivoting (contact_pgs.h), by Gauss-Seidel (`pgs_iterations` sweeps) if W_cc is
+/// not numerically definite.
 std::vector<char> ContactSetUnder(const ContactBlocks& contacts, const Eigen::VectorXd& lambda_a,
                                   int pgs_iterations, Eigen::VectorXd* lambda_c = nullptr);
 
