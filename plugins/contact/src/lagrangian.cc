@@ -80,6 +80,14 @@ inverse::PgsResult SolveRows(const Eigen::MatrixXd& w, const Eigen::VectorXd& de
     return inverse::SolveCoulombPgs(w, delta_free, m, lambda0, pgs);
   }
   const Eigen::Index n = delta_free.size();
+  // Frictionless: the unilateral LCP exactly, by principal pivoting from the warm start's
+  // pushing rows; Gauss-Seidel only if W is not numerically definite (duplicated rows).
+  std::vector<char> pushing(static_cast<std::size_t>(n), 0);
+  for (Eigen::Index i = 0; i < n && lambda0.size() == n; ++i)
+    pushing[static_cast<std::size_t>(i)] = lambda0[i] > 0;
+  inverse::PgsResult exact =
+      inverse::SolveUnilateralLcp(w, delta_free, lambda0.size() == n ? pushing : std::vector<char>{});
+  if (exact.converged) return exact;
   return inverse::SolveContactPgs(w, delta_free, Eigen::VectorXd::Zero(n),
                                   Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity()),
                                   lambda0, pgs);
@@ -204,6 +212,8 @@ void ContactStaticSolver::BwdInit() {
   fem::StaticNewtonOptions o;
   o.force_tolerance = 1e-10;
   o.displacement_tolerance = 1e-10;
+  // The rounds of a step change the loads little: the last factor preconditions CG well.
+  o.linear_solver = fem::LinearSolverKind::kFactorPcg;
   newton_ = std::make_unique<fem::StaticNewtonSolver>(*body_, o);
   linearization_ = std::make_unique<inverse::QuasiStaticLinearization>(*body_, o.tangent);
   Reset();
@@ -377,6 +387,8 @@ void ContactEulerSolver::Reset() {
 }
 
 void ContactEulerSolver::Solve(const core::StepContext& context) {
+  std::optional<fem::SerialLibrariesScope> serial;
+  if (serialLibraries()) serial.emplace();
   if (!linearization_ || context.dt != dt_) {
     fem::ImplicitEulerOptions o;
     o.dt = context.dt;

@@ -182,6 +182,9 @@ class ContactEulerSolver final : public fem::SoftBodySolverComponent {
   PLIANT_FIELD(double, pgsTolerance, 1e-8, "",
                "Converged when the Coulomb residual is below this times |delta_free|_inf",
                .min = 0.0, .min_open = true);
+  PLIANT_FIELD(bool, serialLibraries, true, "",
+               "Run the BLAS and OpenMP under CHOLMOD on one thread during the step (as "
+               "ContactStaticSolver's)");
   PLIANT_FIELD(std::string, status, "", "",
                "Output: converged, max_iterations or factorization_failed",
                .kind = core::FieldKind::kOutput);
