@@ -1,7 +1,7 @@
 // The S5FH's index finger closing on the soft cylinder (scenes/contact/finger_cylinder.xml),
 // drawn by the renderer before the finger touches and after it has pressed for 0.5 s: each
 // picture against its reference, and the two must differ where the finger and the cylinder
-// moved. The references are change detectors (made by this code, looked at, not computed
+// moved. The whole hand closed on the longer cylinder (hand_cylinder.xml) after 1 s. The references are change detectors (made by this code, looked at, not computed
 // independently). Refresh them on purpose with PLIANT_UPDATE_REFERENCES=1.
 #include <gtest/gtest.h>
 
@@ -15,14 +15,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Snapshot(const std::string& name, int steps) {
+std::string Snapshot(const std::string& name, int steps,
+                     const std::string& scene = "finger_cylinder.xml") {
   const fs::path dir = fs::path(::testing::TempDir()) / "contact_snapshot";
   fs::create_directories(dir);
   const fs::path out = dir / (name + ".png");
   // From a folder of its own: the scene writes its CSV where it runs.
   const std::string command = "cd '" + dir.string() + "' && " + std::string(PLIANT_EXECUTABLE) +
-                              " run " PLIANT_SOURCE_DIR "/scenes/contact/finger_cylinder.xml "
-                              "--steps " + std::to_string(steps) + " -q --snapshot " +
+                              " run " PLIANT_SOURCE_DIR "/scenes/contact/" + scene +
+                              " --steps " + std::to_string(steps) + " -q --snapshot " +
                               out.string() + " 2>/dev/null";
   EXPECT_EQ(std::system(command.c_str()), 0) << command;
   return out.string();
@@ -41,6 +42,14 @@ TEST(ContactSnapshotTest, TheFingerPressingTheCylinderMatchesItsReferences) {
   EXPECT_TRUE(cb.passed) << cb.summary;
   const auto between = pliant::render::CompareImages(a, b);
   EXPECT_GT(between.differing_fraction, 0.02) << between.summary;
+}
+
+TEST(ContactSnapshotTest, TheWholeHandClosedOnTheCylinderMatchesItsReference) {
+  const std::string closed = Snapshot("hand_cylinder_closed", 40, "hand_cylinder.xml");
+  const auto c = pliant::render::CheckAgainstReference(
+      pliant::render::ReadPng(closed),
+      PLIANT_SOURCE_DIR "/tests/reference/images/hand_cylinder_closed.png", ::testing::TempDir());
+  EXPECT_TRUE(c.passed) << c.summary;
 }
 
 }  // namespace

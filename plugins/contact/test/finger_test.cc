@@ -2,6 +2,10 @@
 // cylinder held at both ends. The links' CAD meshes follow SchunkHand's link poses; the
 // fingertip's link touches, after the first steps; every step's Coulomb problem converges
 // with the surfaces held apart; each link takes the reaction of the forces it exerts.
+// scenes/contact/hand_cylinder.xml: the whole hand (23 link meshes, nine motors) closing on a
+// longer cylinder, frictionless: every step's LCP is solved exactly with over a hundred
+// contacts, the surfaces stay apart, the links' reactions balance the object's contact force,
+// and the four fingers all hold it.
 #include "pliant/contact/components.h"
 #include "pliant/contact/lagrangian.h"
 
@@ -69,6 +73,61 @@ TEST(FingerOnCylinder, TheIndexFingerPressesTheCylinderThroughItsLinkMeshes) {
         std::max(std::abs(x + 0.045) < 1e-6 || std::abs(x + 0.005) < 1e-6 ? ends : moved, u);
   }
   EXPECT_EQ(ends, 0.0);
+  EXPECT_GT(moved, 1e-3);
+}
+
+TEST(HandOnCylinder, TheWholeHandClosesOnTheCylinderWithOverAHundredContacts) {
+  const std::filesystem::path work = std::filesystem::path(::testing::TempDir()) / "hand";
+  std::filesystem::create_directories(work);
+  const auto cwd = std::filesystem::current_path();
+  std::filesystem::current_path(work);  // the scene's CSV goes here
+  auto scene = core::Scene::LoadFile(PLIANT_SOURCE_DIR "/scenes/contact/hand_cylinder.xml");
+  scene->Init();
+  auto* contact = scene->Find<LagrangianContactResponse>("object/contact");
+  auto* euler = scene->Find<ContactEulerSolver>("object/euler");
+  auto* dof = scene->Find<fem::MechanicalObject>("object/dof");
+  ASSERT_NE(contact, nullptr);
+  std::vector<RigidMeshModel*> links;
+  for (const std::string& name : {"c1", "c5", "c6", "c11", "c13", "c14", "c15", "c16", "c17",
+                                  "c18", "c19", "c20", "c21", "c22", "c23", "c24", "c25", "c26",
+                                  "c27", "c28", "c29", "c30", "c31"}) {
+    links.push_back(scene->Find<RigidMeshModel>("object/" + name));
+    ASSERT_NE(links.back(), nullptr) << name;
+  }
+  const std::vector<Vec3> start = dof->position.value();
+  int most = 0;
+  for (int step = 1; step <= 40; ++step) {
+    scene->Step();
+    ASSERT_EQ(euler->status.value(), "converged") << "step " << step;
+    EXPECT_LT(contact->penetration.value(), 1e-9) << "step " << step;
+    Vec3 sum = Vec3::Zero();
+    for (RigidMeshModel* l : links) sum += l->force.value();
+    const Vec3 on_object = contact->contactForce.value();
+    EXPECT_LT((sum + on_object).norm(), 1e-9 * (1 + on_object.norm())) << "step " << step;
+    most = std::max(most, contact->contacts.value());
+  }
+  std::filesystem::current_path(cwd);
+  EXPECT_GT(most, 100);
+  // Every finger touches at the end: index (links 17-19: c17-c19), middle (c20-c23), ring
+  // (c24-c27), pinky (c28-c31).
+  auto touching = [&](int first, int last) {
+    int n = 0;
+    for (RigidMeshModel* l : links) {
+      const int id = std::stoi(l->name().substr(1));
+      if (id >= first && id <= last) n += l->contacts.value();
+    }
+    return n;
+  };
+  EXPECT_GT(touching(17, 19), 0);
+  EXPECT_GT(touching(20, 23), 0);
+  EXPECT_GT(touching(24, 27), 0);
+  EXPECT_GT(touching(28, 31), 0);
+  // The held ends stay; the middle of the cylinder moves.
+  auto* end0 = scene->Find<fem::FixedConstraint>("object/fixed0");
+  for (int i : end0->indices.value()) EXPECT_EQ(dof->position.value()[i], start[i]);
+  double moved = 0;
+  for (std::size_t i = 0; i < start.size(); ++i)
+    moved = std::max(moved, (dof->position.value()[i] - start[i]).norm());
   EXPECT_GT(moved, 1e-3);
 }
 
