@@ -53,10 +53,15 @@ StepReport ImplicitEulerSolver::Step(SoftBodyState& state) {
   const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
   const auto t0 = Clock::now();
   // a = h (h + ak) K (with the forces, in one element pass); kv = a v = h (h + ak) K v.
-  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_, pool_.get());
+  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_, pool_.get(), h * h);
   const auto t1 = Clock::now();
   a_.Multiply(state.v, kv_, pool_.get());
   b_ = h * f_ - kv_ - (h * am) * body_.mass().cwiseProduct(state.v);
+  // The interactions' own damping (on velocities relative to the shapes): h f_d(v + dv) ~
+  // h f_d(v) - h C dv.
+  fd_.setZero(b_.size());
+  body_.AddInteractionDamping(state.v, fd_, h, a_);
+  b_ += h * fd_;
   body_.ProjectFixed(b_);
   body_.FinishSystem(1 + h * am, a_);
   const auto t2 = Clock::now();

@@ -115,7 +115,8 @@ void SoftBody::ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
 }
 
 void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
-                                        double k_factor, BlockSparseMatrix& a) {
+                                        double k_factor, BlockSparseMatrix& a,
+                                        double interaction_k_factor) {
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
   PLIANT_ASSERT(a.num_blocks() == pattern_.num_blocks());
   f.setZero();
@@ -133,13 +134,14 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
     fem_.AddForceAndStiffness(x, data_, f, k_factor, slots_, a);
   }
   AddNodalForces(x, f);
-  AddContactStiffness(k_factor, a);
+  AddContactStiffness(k_factor, interaction_k_factor < 0 ? k_factor : interaction_k_factor, a);
 }
 
 void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f,
-                                        double k_factor, BlockSparseMatrix& a, ThreadPool* pool) {
+                                        double k_factor, BlockSparseMatrix& a, ThreadPool* pool,
+                                        double interaction_k_factor) {
   if (pool == nullptr || pool->size() == 1 || quadratic_ || hyperelastic_) {
-    ComputeForceAndStiffness(x, f, k_factor, a);
+    ComputeForceAndStiffness(x, f, k_factor, a, interaction_k_factor);
     return;
   }
   PLIANT_ASSERT(x.size() == num_dofs() && f.size() == num_dofs());
@@ -148,7 +150,7 @@ void SoftBody::ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorX
     schedule_ = fem_.MakeElementSchedule(pool->size(), slots_, a.num_blocks());
   fem_.SetForceAndStiffness(x, data_, f, k_factor, slots_, a, pool, &schedule_);
   AddNodalForces(x, f);
-  AddContactStiffness(k_factor, a);
+  AddContactStiffness(k_factor, interaction_k_factor < 0 ? k_factor : interaction_k_factor, a);
 }
 
 void SoftBody::AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
@@ -193,11 +195,19 @@ void SoftBody::AssembleStiffness(double k_factor, TangentKind kind, BlockSparseM
     quadratic_->AddStiffness(quadratic_data_, kind, k_factor, quadratic_slots_, a);
   else
     fem_.AddStiffness(data_, kind, k_factor, slots_, a);
-  AddContactStiffness(k_factor, a);
+  AddContactStiffness(k_factor, k_factor, a);
 }
 
-void SoftBody::AddContactStiffness(double k_factor, BlockSparseMatrix& a) const {
-  for (const BodyInteraction* interaction : interactions_) interaction->AddStiffness(k_factor, a);
+void SoftBody::AddInteractionDamping(const Eigen::VectorXd& v, Eigen::VectorXd& f,
+                                     double c_factor, BlockSparseMatrix& a) const {
+  for (const BodyInteraction* interaction : interactions_) interaction->AddDamping(v, f, c_factor, a);
+  ProjectFixed(f);
+}
+
+void SoftBody::AddContactStiffness(double k_factor, double interaction_k_factor,
+                                   BlockSparseMatrix& a) const {
+  for (const BodyInteraction* interaction : interactions_)
+    interaction->AddStiffness(interaction_k_factor, a);
   if (!plane_) return;
   const Vec3& n = plane_->normal;
   const Mat3 k = (k_factor * plane_->stiffness) * n * n.transpose();

@@ -98,9 +98,14 @@ bool ImplicitEulerLinearization::Update(const fem::SoftBodyState& state,
 bool ImplicitEulerLinearization::FreeMotion(const fem::SoftBodyState& state) {
   const double h = options_.dt, am = options_.rayleigh_mass, ak = options_.rayleigh_stiffness;
   // As fem::ImplicitEulerSolver::Step: a = h (h + ak) K in the force pass, then + (1 + h am) M.
-  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_);
+  body_.ComputeForceAndStiffness(state.x, f_, h * (h + ak), a_, h * h);
   a_.Multiply(state.v, kv_);
   b_ = h * f_ - kv_ - (h * am) * body_.mass().cwiseProduct(state.v);
+  // The interactions' own damping (on velocities relative to the shapes): h f_d(v + dv) ~
+  // h f_d(v) - h C dv.
+  fd_.setZero(b_.size());
+  body_.AddInteractionDamping(state.v, fd_, h, a_);
+  b_ += h * fd_;
   body_.ProjectFixed(b_);
   body_.FinishSystem(1 + h * am, a_);
   if (!cholmod_.Factorize(a_)) return false;

@@ -117,6 +117,7 @@ void PenaltyContactResponse::Reset() {
 void PenaltyContactResponse::OnBeginStep(const core::StepContext& context) {
   // The solvers find the state at the end of the step: the shapes where they will be then.
   collision_->SetPoses(context.time + context.dt);
+  dt_ = context.dt;
 }
 
 double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) {
@@ -152,10 +153,11 @@ double PenaltyContactResponse::AddForce(const Eigen::VectorXd& x, Eigen::VectorX
   return energy;
 }
 
-void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatrix& a) const {
+void PenaltyContactResponse::AddNormalBlocks(double factor, const std::vector<double>& scale,
+                                             fem::BlockSparseMatrix& a) const {
   for (std::size_t i = 0; i < active_.size(); ++i) {
     const Contact& c = active_[i];
-    const Mat3 nn = (k_factor * k_[i]) * c.normal * c.normal.transpose();
+    const Mat3 nn = (factor * scale[i]) * c.normal * c.normal.transpose();
     for (int p = 0; p < 3; ++p) {
       if (c.weights[p] == 0) continue;
       for (int q = 0; q < 3; ++q) {
@@ -171,6 +173,29 @@ void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatri
       }
     }
   }
+}
+
+void PenaltyContactResponse::AddStiffness(double k_factor, fem::BlockSparseMatrix& a) const {
+  AddNormalBlocks(k_factor, k_, a);
+}
+
+void PenaltyContactResponse::AddDamping(const Eigen::VectorXd& v, Eigen::VectorXd& f,
+                                        double c_factor, fem::BlockSparseMatrix& a) const {
+  if (!(damping() > 0) || active_.empty()) return;
+  // Each contact a dashpot c = damping k on the normal velocity of the object point relative
+  // to the shape's material point (its motion over the step / dt).
+  std::vector<double> c(active_.size());
+  for (std::size_t i = 0; i < active_.size(); ++i) {
+    const Contact& k = active_[i];
+    c[i] = damping() * k_[i];
+    Vec3 vp = Vec3::Zero();
+    for (int p = 0; p < 3; ++p) vp += k.weights[p] * v.segment<3>(3 * k.nodes[p]);
+    const Vec3 vr = dt_ > 0 ? Vec3(collision_->RigidDisplacement(k) / dt_) : Vec3::Zero();
+    const double vn = k.normal.dot(vp - vr);
+    for (int p = 0; p < 3; ++p)
+      if (k.weights[p] != 0) f.segment<3>(3 * k.nodes[p]) -= (k.weights[p] * c[i] * vn) * k.normal;
+  }
+  AddNormalBlocks(c_factor, c, a);
 }
 
 void PenaltyContactResponse::AtEndOfStep(const Eigen::VectorXd& x) {

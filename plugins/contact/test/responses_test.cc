@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <cmath>
 #include <cstdlib>
 #include <string>
@@ -245,6 +247,122 @@ TEST(PenaltyContact, ABlockDroppedOnAPlateSettlesOnItInImplicitEuler) {
   const double one_step = std::sqrt(2 * 9.81 * 0.001) * 0.005;
   EXPECT_GT(lowest, -one_step);
   EXPECT_LT(contact->penetration.value(), 2e-5);
+}
+
+// Implicit Euler with a moving shape: a plate pressing the top of a held cylinder at 20 mm/s
+// (Rayleigh damping 0.1 s on the stiffness, as the solvers' default). The penalty's force
+// approaches the Lagrangian solver's (ContactEulerSolver, the same steps) as its stiffness
+// grows, first order in 1/k: the Rayleigh term does not act on the penalty, which would damp
+// the absolute velocity of nodes the plate carries (a viscous force of a_k k v per node, far
+// above the elastic one). The penalty's own damping acts on the velocity relative to the plate:
+// once the top follows the plate it changes the force little, while it does slow an impact.
+const char* kPressingPlate = R"(<?xml version="1.0"?>
+<Node name="root" dt="0.01" gravity="0 0 0">
+  <RequiredPlugin name="fem"/>
+  <RequiredPlugin name="contact"/>
+  <CylinderGridTopology name="grid" n="5 5 7" radius="0.02" length="0.06"/>
+  <Node name="object">
+    <MechanicalObject name="dof"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="7489" poissonRatio="0.3" method="polar"/>
+    <DiagonalMass name="mass" massDensity="100"/>
+    <BoxROI name="base" position="@../grid.position" box="-0.1 -0.1 -0.001 0.1 0.1 0.001"/>
+    <FixedConstraint name="palm" indices="@base.indices"/>
+    <BoxModel name="plate" halfExtents="0.04 0.04 0.005" translation="0 0 0.0652"
+              velocity="0 0 -0.02"/>
+    RESPONSE
+  </Node>
+</Node>
+)";
+
+double PlateForce(const std::string& response, const std::string& solver, int steps,
+                  double* penetration = nullptr) {
+  const std::string xml = testing::Replace(kPressingPlate, "RESPONSE", response + "\n" + solver);
+  auto scene = core::Scene::LoadString(xml, "plate.xml");
+  scene->Init();
+  for (int i = 0; i < steps; ++i) scene->Step();
+  if (auto* p = scene->Find<PenaltyContactResponse>("object/contact")) {
+    if (penetration != nullptr) *penetration = p->penetration.value();
+    return -p->contactForce.value().z();
+  }
+  return -scene->Find<LagrangianContactResponse>("object/contact")->contactForce.value().z();
+}
+
+TEST(PenaltyContact, InImplicitEulerAMovingPlatesForceApproachesTheLagrangianOne) {
+  const std::string euler =
+      R"(<EulerImplicitSolver name="euler" topology="@../grid" state="@dof" forceField="@fem"
+          mass="@mass" constraints="@palm" interactions="@contact" linearSolver="cholmod"
+          rayleighStiffness="0.1" rayleighMass="0.1"/>)";
+  const double lagrange = PlateForce(
+      R"(<LagrangianContactResponse name="contact" topology="@../grid" models="@plate"
+          proximity="0.0005"/>)",
+      R"(<ContactEulerSolver name="euler" topology="@../grid" state="@dof" forceField="@fem"
+          mass="@mass" constraints="@palm" responses="@contact" rayleighStiffness="0.1"
+          rayleighMass="0.1"/>)", 30);
+  ASSERT_GT(lagrange, 0.5);  // N: the plate 5.8 mm into a 6 cm cylinder
+  double previous = 1e30;
+  for (const char* k : {"1e7", "1e8", "1e9"}) {
+    double penetration = 0;
+    const double f = PlateForce(std::string(R"(<PenaltyContactResponse name="contact" topology="@../grid" models="@plate" areaStiffness=")") + k + "\"/>",
+                                euler, 30, &penetration);
+    const double rel = std::abs(f - lagrange) / lagrange;
+    std::printf("areaStiffness %s: %.5f N against %.5f N (%.2e), penetration %.2e m\n", k, f,
+                lagrange, rel, penetration);
+    EXPECT_LT(rel, previous / 5) << k;  // first order in 1/k (a factor 10 per decade)
+    previous = rel;
+  }
+  EXPECT_LT(previous, 0.002);
+  // The penalty's damping, relative to the plate: the pressing force barely changes.
+  const double damped = PlateForce(
+      R"(<PenaltyContactResponse name="contact" topology="@../grid" models="@plate"
+          areaStiffness="1e9" damping="0.001"/>)", euler, 30);
+  const double undamped = PlateForce(
+      R"(<PenaltyContactResponse name="contact" topology="@../grid" models="@plate"
+          areaStiffness="1e9"/>)", euler, 30);
+  EXPECT_NEAR(damped, undamped, 0.01 * undamped);
+}
+
+TEST(PenaltyContact, ItsDampingTakesEnergyFromAnImpact) {
+  // A 20 mm cube falling 5 mm onto a plate, no Rayleigh damping, steps short against the
+  // contact's period: the highest its lowest point rebounds after the first impact, without
+  // the contact's damping and with it (beyond critical: c = 0.002 k against 2 sqrt(k m)).
+  auto rebound = [](const std::string& damping) {
+    const std::string xml = R"(<?xml version="1.0"?>
+<Node name="root" dt="0.0001" gravity="0 0 -9.81">
+  <RequiredPlugin name="fem"/>
+  <RequiredPlugin name="contact"/>
+  <RegularGridTopology name="grid" n="3 3 3" min="-0.01 -0.01 0.005" max="0.01 0.01 0.025"/>
+  <Node name="block">
+    <MechanicalObject name="dof"/>
+    <TetrahedronFEMForceField name="fem" youngModulus="1e6" poissonRatio="0.3" method="polar"/>
+    <DiagonalMass name="mass" massDensity="1000"/>
+    <BoxModel name="plate" halfExtents="0.03 0.03 0.005" translation="0 0 -0.005"/>
+    <PenaltyContactResponse name="contact" topology="@../grid" models="@plate"
+                            areaStiffness="1e7" maxPenetration="0.005" )" + damping + R"(/>
+    <EulerImplicitSolver name="euler" topology="@../grid" state="@dof" forceField="@fem"
+                         mass="@mass" interactions="@contact" linearSolver="cholmod"
+                         rayleighStiffness="0" rayleighMass="0"/>
+  </Node>
+</Node>
+)";
+    auto scene = core::Scene::LoadString(xml, "bounce.xml");
+    scene->Init();
+    auto* dof = scene->Find<fem::MechanicalObject>("block/dof");
+    bool touched = false, left = false;
+    double highest = 0;
+    for (int i = 0; i < 1000; ++i) {  // 0.1 s: the fall (32 ms), the impact, the rebound
+      scene->Step();
+      double lowest = 1;
+      for (const Vec3& p : dof->position.value()) lowest = std::min(lowest, p.z());
+      if (lowest <= 0) touched = true;
+      if (touched && lowest > 0) left = true;
+      if (left) highest = std::max(highest, lowest);
+    }
+    return highest;
+  };
+  const double free = rebound(""), damped = rebound("damping=\"0.002\"");
+  std::printf("rebound: %.3e m undamped, %.3e m with damping\n", free, damped);
+  EXPECT_GT(free, 1e-3);  // the implicit step loses some, the elastic impact most not
+  EXPECT_LT(damped, 0.5 * free);
 }
 
 }  // namespace

@@ -24,6 +24,13 @@ class BodyInteraction {
   /// implicit-Euler step evaluates the forces once, where it starts, and its outputs would
   /// otherwise describe that state.
   virtual void AtEndOfStep(const Eigen::VectorXd& x) { (void)x; }
+  /// Damping of the interaction at the node velocities v (3N, m/s), at the x of the last
+  /// AddForce: f += its forces (N), a += c_factor C with C = -df/dv (the block pattern as
+  /// AddStiffness). The implicit-Euler solvers call it each step; none by default.
+  virtual void AddDamping(const Eigen::VectorXd& v, Eigen::VectorXd& f, double c_factor,
+                          BlockSparseMatrix& a) const {
+    (void)v, (void)f, (void)c_factor, (void)a;
+  }
 };
 
 }  // namespace pliant::fem

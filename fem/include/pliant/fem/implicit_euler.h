@@ -62,7 +62,7 @@ class ImplicitEulerSolver {
   SoftBody& body_;
   ImplicitEulerOptions options_;
   BlockSparseMatrix a_;
-  Eigen::VectorXd f_, b_, dv_, kv_;
+  Eigen::VectorXd f_, b_, dv_, kv_, fd_;
   ConjugateGradient cg_;
   CholmodSolver cholmod_;
   FactorPcgSolver factor_pcg_;

@@ -89,13 +89,22 @@ class SoftBody {
   /// contact set (nodes at depth >= 0, touching included so that the tangent sees the plane)
   /// used by the next AssembleStiffness. Fixed dofs are zeroed. No allocation.
   void ComputeForce(const Eigen::VectorXd& x, Eigen::VectorXd& f);
-  /// ComputeForce and AssembleStiffness(k_factor, kCorotational, a) in one element pass.
+  /// ComputeForce and AssembleStiffness(k_factor, kCorotational, a) in one element pass. The
+  /// interactions' stiffness enters with `interaction_k_factor` (negative: k_factor): the
+  /// implicit-Euler solvers give them h^2 without the Rayleigh stiffness term, which would damp
+  /// the absolute velocity of nodes that a moving shape carries along (interactions damp the
+  /// relative velocity themselves, AddInteractionDamping).
   void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
-                                BlockSparseMatrix& a);
+                                BlockSparseMatrix& a, double interaction_k_factor = -1);
   /// The same with the element pass (and the zeroing of f and a) on a pool's threads; pool
   /// null or of one thread: the serial pass above. The same result exactly.
   void ComputeForceAndStiffness(const Eigen::VectorXd& x, Eigen::VectorXd& f, double k_factor,
-                                BlockSparseMatrix& a, ThreadPool* pool);
+                                BlockSparseMatrix& a, ThreadPool* pool,
+                                double interaction_k_factor = -1);
+  /// The interactions' damping at velocities v (3N, m/s), at the x of the last force pass:
+  /// f += their damping forces (N), a += c_factor C (C = -df/dv). Fixed dofs of f are zeroed.
+  void AddInteractionDamping(const Eigen::VectorXd& v, Eigen::VectorXd& f, double c_factor,
+                             BlockSparseMatrix& a) const;
   /// Total potential energy (J) at the x of the last ComputeForce: elastic + contact
   /// (k d^2 / 2) - loads . x (gravity and point forces, dead loads). Its gradient is -f.
   /// Meaningless for method `large` (not conservative).
@@ -115,7 +124,8 @@ class SoftBody {
 
  private:
   void AddNodalForces(const Eigen::VectorXd& x, Eigen::VectorXd& f);
-  void AddContactStiffness(double k_factor, BlockSparseMatrix& a) const;
+  void AddContactStiffness(double k_factor, double interaction_k_factor,
+                           BlockSparseMatrix& a) const;
   TetrahedronFem fem_;
   TetFemData data_;
   std::optional<QuadraticTetFem> quadratic_;

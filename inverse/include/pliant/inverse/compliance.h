@@ -112,7 +112,7 @@ class ImplicitEulerLinearization {
   fem::ImplicitEulerOptions options_;
   fem::BlockSparseMatrix a_;
   fem::CholmodSolver cholmod_;
-  Eigen::VectorXd f_, b_, kv_, dv_free_, x_free_;
+  Eigen::VectorXd f_, b_, kv_, fd_, dv_free_, x_free_;
   Eigen::MatrixXd y_;
 };
 

@@ -146,6 +146,11 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
                "Deeper points are not contacts (the side of an open mesh is not trusted there)",
                .min = 0.0, .min_open = true);
   PLIANT_FIELD(int, group, -1, "", "Collision group of the body (see the models' group)");
+  PLIANT_FIELD(double, damping, 0.0, "s",
+               "Contact damping in implicit Euler: a dashpot c = damping * k per contact on the "
+               "normal velocity of the object point relative to the shape's (0: none). The "
+               "solvers' Rayleigh stiffness damping does not act on the penalty: it would damp "
+               "the absolute velocity of nodes that a moving shape carries", .min = 0.0);
   PLIANT_FIELD(Vec3, contactForce, Vec3::Zero(), "N", "Output: total contact force on the body",
                .kind = core::FieldKind::kOutput);
   PLIANT_FIELD(int, contacts, 0, "", "Output: active contacts (pushing) at the end of the step",
@@ -170,6 +175,8 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   void OnEndStep(const core::StepContext& context) override;
   double AddForce(const Eigen::VectorXd& x, Eigen::VectorXd& f) override;
   void AddStiffness(double k_factor, fem::BlockSparseMatrix& a) const override;
+  void AddDamping(const Eigen::VectorXd& v, Eigen::VectorXd& f, double c_factor,
+                  fem::BlockSparseMatrix& a) const override;
   /// Detects again at the step's end state: the outputs are the contacts there.
   void AtEndOfStep(const Eigen::VectorXd& x) override;
 
@@ -184,6 +191,10 @@ class PenaltyContactResponse final : public fem::BodyInteractionComponent {
   Eigen::VectorXd scratch_;
   double deepest_ = 0;
   int dropped_ = 0;
+  double dt_ = 0;  // of the current step, for the shapes' velocities
+  /// a += factor * (w_p w_q) n n^T over the active contacts, each scaled by scale[i].
+  void AddNormalBlocks(double factor, const std::vector<double>& scale,
+                       fem::BlockSparseMatrix& a) const;
 };
 
 }  // namespace pliant::contact
