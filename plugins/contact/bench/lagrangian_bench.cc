@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 #include "pliant/contact/lagrangian.h"
 #include "pliant/core/scene.h"
@@ -21,7 +22,7 @@ namespace {
 const bool kPluginPath = setenv("PLIANT_PLUGIN_PATH", PLIANT_BINARY_DIR "/lib", 1) == 0;
 
 const char* kScene = R"(<?xml version="1.0"?>
-<Node name="root" dt="1" gravity="0 0 0">
+<Node name="root" dt="DT" gravity="0 0 0">
   <RequiredPlugin name="fem"/>
   <RequiredPlugin name="contact"/>
   <CylinderGridTopology name="grid" n="7 7 9" radius="0.03" length="0.08"/>
@@ -35,11 +36,23 @@ const char* kScene = R"(<?xml version="1.0"?>
     PAD
     <LagrangianContactResponse name="contact" topology="@../grid" models="@pad"
                                proximity="0.0005"/>
-    <ContactStaticSolver name="newton" topology="@../grid" state="@dof" forceField="@elastic"
-                         mass="@mass" constraints="@palm" responses="@contact"/>
+    SOLVER
   </Node>
 </Node>
 )";
+
+/// kScene with its time step, its shape and its solver.
+std::string Scene(const char* dt, const char* pad, const char* solver) {
+  std::string xml = kScene;
+  for (const auto& [key, value] : {std::pair{"DT", dt}, {"PAD", pad}, {"SOLVER", solver}})
+    xml.replace(xml.find(key), std::string(key).size(), value);
+  return xml;
+}
+
+const char* kStatic = R"(<ContactStaticSolver name="newton" topology="@../grid" state="@dof"
+    forceField="@elastic" mass="@mass" constraints="@palm" responses="@contact"/>)";
+const char* kEuler = R"(<ContactEulerSolver name="euler" topology="@../grid" state="@dof"
+    forceField="@elastic" mass="@mass" constraints="@palm" responses="@contact"/>)";
 
 // The pad on the side (a few rows) or a plate on the whole top face (49 rows).
 const char* kSidePad = R"(<BoxModel name="pad" halfExtents="0.005 0.02 0.015" translation="0.0352 0 0.05"
@@ -49,9 +62,8 @@ const char* kTopPlate = R"(<BoxModel name="pad" halfExtents="0.04 0.04 0.005" tr
               velocity="0 0 -0.0001"/>)";
 
 void BM_LagrangianContactStep(benchmark::State& state) {
-  std::string xml = kScene;
-  xml.replace(xml.find("PAD"), 3, state.range(0) == 0 ? kSidePad : kTopPlate);
-  auto scene = core::Scene::LoadString(xml, "bench.xml");
+  auto scene = core::Scene::LoadString(
+      Scene("1", state.range(0) == 0 ? kSidePad : kTopPlate, kStatic), "bench.xml");
   scene->Init();
   for (int i = 0; i < 10; ++i) scene->Step();  // pressed about 2.8 mm in
   auto* solver = scene->Find<ContactStaticSolver>("object/newton");
@@ -72,30 +84,12 @@ void BM_LagrangianContactStep(benchmark::State& state) {
 }
 BENCHMARK(BM_LagrangianContactStep)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(20);
 
-const char* kEulerScene = R"(<?xml version="1.0"?>
-<Node name="root" dt="0.01" gravity="0 0 0">
-  <RequiredPlugin name="fem"/>
-  <RequiredPlugin name="contact"/>
-  <CylinderGridTopology name="grid" n="7 7 9" radius="0.03" length="0.08"/>
-  <Node name="object">
-    <MechanicalObject name="dof"/>
-    <TetrahedronFEMForceField name="elastic" youngModulus="7489" poissonRatio="0.3"
-                              method="polar"/>
-    <DiagonalMass name="mass" massDensity="100"/>
-    <BoxROI name="base" position="@../grid.position" box="-0.1 -0.1 -0.001 0.1 0.1 0.001"/>
-    <FixedConstraint name="palm" indices="@base.indices"/>
-    <BoxModel name="plate" halfExtents="0.04 0.04 0.005" translation="0 0 0.0852"
-              velocity="0 0 -0.02"/>
-    <LagrangianContactResponse name="contact" topology="@../grid" models="@plate"
-                               proximity="0.0005"/>
-    <ContactEulerSolver name="euler" topology="@../grid" state="@dof" forceField="@elastic"
-                        mass="@mass" constraints="@palm" responses="@contact"/>
-  </Node>
-</Node>
-)";
+// The top plate at 20 mm/s, 10 ms steps.
+const char* kMovingPlate = R"(<BoxModel name="pad" halfExtents="0.04 0.04 0.005" translation="0 0 0.0852"
+              velocity="0 0 -0.02"/>)";
 
 void BM_ContactEulerStep(benchmark::State& state) {
-  auto scene = core::Scene::LoadString(kEulerScene, "bench.xml");
+  auto scene = core::Scene::LoadString(Scene("0.01", kMovingPlate, kEuler), "bench.xml");
   scene->Init();
   for (int i = 0; i < 20; ++i) scene->Step();  // the plate 3.8 mm into the top
   auto* solver = scene->Find<ContactEulerSolver>("object/euler");

@@ -23,14 +23,21 @@
 namespace pliant::contact {
 namespace {
 
+/// A bundled contact scene, initialised, run from a temporary folder (its CSV goes there).
+std::unique_ptr<core::Scene> LoadInWorkFolder(const std::string& file) {
+  const std::filesystem::path work =
+      std::filesystem::path(::testing::TempDir()) / std::filesystem::path(file).stem();
+  std::filesystem::create_directories(work);
+  std::filesystem::current_path(work);
+  auto scene = core::Scene::LoadFile(PLIANT_SOURCE_DIR "/scenes/contact/" + file);
+  scene->Init();
+  return scene;
+}
+
 
 TEST(FingerOnCylinder, TheIndexFingerPressesTheCylinderThroughItsLinkMeshes) {
-  const std::filesystem::path work = std::filesystem::path(::testing::TempDir()) / "finger";
-  std::filesystem::create_directories(work);
   const auto cwd = std::filesystem::current_path();
-  std::filesystem::current_path(work);  // the scene's CSV goes here
-  auto scene = core::Scene::LoadFile(PLIANT_SOURCE_DIR "/scenes/contact/finger_cylinder.xml");
-  scene->Init();
+  auto scene = LoadInWorkFolder("finger_cylinder.xml");
   auto* contact = scene->Find<LagrangianContactResponse>("object/contact");
   auto* newton = scene->Find<ContactEulerSolver>("object/euler");
   RigidMeshModel* links[3] = {scene->Find<RigidMeshModel>("object/l"),
@@ -77,12 +84,8 @@ TEST(FingerOnCylinder, TheIndexFingerPressesTheCylinderThroughItsLinkMeshes) {
 }
 
 TEST(HandOnCylinder, TheWholeHandClosesOnTheCylinderWithOverAHundredContacts) {
-  const std::filesystem::path work = std::filesystem::path(::testing::TempDir()) / "hand";
-  std::filesystem::create_directories(work);
   const auto cwd = std::filesystem::current_path();
-  std::filesystem::current_path(work);  // the scene's CSV goes here
-  auto scene = core::Scene::LoadFile(PLIANT_SOURCE_DIR "/scenes/contact/hand_cylinder.xml");
-  scene->Init();
+  auto scene = LoadInWorkFolder("hand_cylinder.xml");
   auto* contact = scene->Find<LagrangianContactResponse>("object/contact");
   auto* euler = scene->Find<ContactEulerSolver>("object/euler");
   auto* dof = scene->Find<fem::MechanicalObject>("object/dof");
